@@ -63,7 +63,7 @@ def simulate(scenario: Scenario, controller: str, duration_s: float | None = Non
     parameters.update(plant_overrides or {})
     plant = FaultLayer(make_plant(scenario.bench, parameters))
     scheduler = EventScheduler(scenario.events, plant)
-    law = make_law(controller, law_overrides or {})
+    law = make_law(controller, law_overrides or {}, bench=scenario.bench)
     trajectory = trajectory_from_mapping(reference_parameters(scenario))
     guard = CommandGuard(plant.command_limits, plant.safe_command)
     required = tuple(law.required_signals)

@@ -72,6 +72,7 @@ def controller_node_parameters(scenario: Scenario, controller: str, command_subs
     spec = controller_spec(controller)
     return {
         "controller": spec.name,
+        "bench": scenario.bench,   # selects the controller's tuning for this bench
         "use_sim_time": True,
         "wait_for_command_subscribers": int(command_subscribers),
         "wait_for_recorder": bool(wait_for_recorder),

@@ -2,8 +2,9 @@
 
 A scenario file lives in ``eh_bench/scenarios/<name>.yaml``; ``eh-bench list``
 shows them. It names the plant preset (a ROS 2 parameter file of
-``eh_plant_sim``), the controllers that can run it (names of
-``eh_controllers.registry``), the reference trajectory given to the controller,
+``eh_plant_sim``), the controllers it compares (names of
+``eh_controllers.registry``; any controller that pairs with the bench can run it,
+eh_bench.compatibility), the reference trajectory given to the controller,
 the evaluation window over which tracking is judged, the targets, and the
 ``events`` (parameter changes and faults during the run, docs/faults.md), which are
 checked against the bench's parameters and signals when the file is loaded.
@@ -101,10 +102,21 @@ class Scenario:
         return (min(start, end), end)
 
     def check_controller(self, controller: str) -> str:
-        if controller not in self.controllers:
+        """``controller`` if it can drive this scenario's bench (eh_bench.compatibility).
+
+        ``controllers`` are the ones the scenario compares (its paper's); any other
+        controller that pairs with the bench may run it too.
+        """
+        from .compatibility import controllers_for, pairing
+
+        try:
+            verdict = pairing(controller, self.bench)
+        except ValueError as exc:
+            raise ScenarioError(str(exc)) from None
+        if not verdict.runs:
             raise ScenarioError(
-                f"controller {controller!r} cannot run scenario {self.name!r}; "
-                f"choose one of {', '.join(self.controllers)}"
+                f"controller {controller!r} cannot run scenario {self.name!r}: {verdict.reason}; "
+                f"controllers for {self.bench}: {', '.join(controllers_for(self.bench))}"
             )
         return controller
 

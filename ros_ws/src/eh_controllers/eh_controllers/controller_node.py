@@ -41,7 +41,7 @@ from eh_msgs_util.parameters import parameter_values, split_prefix, take
 from eh_msgs_util.timebase import TICK_PERIOD_S
 from eh_msgs_util.type_check import TopicTypeWatch
 
-from .registry import controller_spec, make_law
+from .registry import controller_spec, make_law, tuning_preset
 from .trajectories import trajectory_from_mapping
 
 NODE_DEFAULTS = {
@@ -76,6 +76,7 @@ class ControllerNode(Node):
                     f"law {settings['law']!r} does not match controller {spec.name!r} (law {spec.law!r})"
                 )
             self._law = make_law(spec.name, values)
+            self._tuning = tuning_preset(spec.name, values)
             self._trajectory = trajectory_from_mapping(reference_values)
         except (TypeError, ValueError) as exc:
             raise ParameterError(str(exc)) from None
@@ -217,6 +218,7 @@ class ControllerNode(Node):
             "controller": self._spec.name,
             "law": self._law.name,
             "description": self._spec.description,
+            "tuning": self._tuning,
             "required_signals": list(self._required),
             "command_name": self._law.command_name,
             "command_limits": list(self._law.command_limits),

@@ -11,6 +11,13 @@ no valve compensation: the reference point of docs/controllers/guan2008_asmc.md)
 ``fat-amssc`` and ``fat-amssc-paper`` (Huang & Tsai 2008, bench-tuned and with the
 paper's gains); ``absmc-dz`` (Wang et al. 2022 with its smooth dead-zone inverse) and
 ``pid`` (the baseline it is compared with). ``eh-bench list`` shows them all.
+
+Each controller also declares what it needs, so that it is run only where it can
+work (``eh-bench matrix``): the signals its law reads (the law's
+``required_signals``), the kinds of actuator it can drive (``actuators``), and
+its nominal plant parameters and gains for each bench it has been set up for
+(``tunings``: bench -> preset). A law built for a bench other than its home bench
+starts from that bench's tuning preset.
 """
 
 from __future__ import annotations
@@ -24,10 +31,16 @@ from .laws.huang2008_fat_amssc import PAPER_GAINS as HUANG2008_PAPER_GAINS, Huan
 from .laws.pid import PidLaw
 from .laws.wang2022_absmc_dz import Wang2022AbsmcDzLaw
 
-__all__ = ["ControllerSpec", "CONTROLLERS", "controller_names", "controller_spec", "make_law", "preset_mapping"]
+__all__ = ["ALL_ACTUATORS", "PROPORTIONAL_VALVE", "PUMP_MOTOR", "SERVO_VALVE", "ControllerSpec", "CONTROLLERS", "controller_names", "controller_spec", "make_law", "preset_mapping", "tuning_preset"]
 
 #: keys of a preset/parameter mapping that name things rather than configure the law
-_RESERVED = ("preset", "law", "controller")
+_RESERVED = ("preset", "law", "controller", "bench")
+
+#: Actuator kinds of the benches (eh_plant_sim.registry.PlantSpec.actuator).
+SERVO_VALVE = "servo_valve"                # valve_cylinder: 4/3 servo valve, +-10 V, flow ~ u sqrt(dp)
+PROPORTIONAL_VALVE = "proportional_valve"  # pneumatic_cylinder: 5/3 proportional valve, 0..10 V, null 5 V
+PUMP_MOTOR = "pump_motor"                  # pump_cylinder: servo motor + fixed pump, dead-zone in the command
+ALL_ACTUATORS = (SERVO_VALVE, PROPORTIONAL_VALVE, PUMP_MOTOR)
 
 
 @dataclass(frozen=True)
@@ -37,8 +50,37 @@ class ControllerSpec:
     preset: str
     overrides: Mapping[str, Any] = field(default_factory=dict)
     description: str = ""
-    bench: str = "valve_cylinder"
+    bench: str = "valve_cylinder"  # home bench: the one of its paper
     law: str = ""  # the preset's ``law`` value, checked against a parameter file's ``law``
+    #: actuator kinds the law can drive (a model-based law: the one its model describes)
+    actuators: tuple[str, ...] = (SERVO_VALVE,)
+    #: bench -> preset holding the law's nominal plant parameters and gains for that bench;
+    #: the home bench's is ``preset`` (with ``overrides``), whether listed or not
+    tunings: Mapping[str, str] = field(default_factory=dict)
+    #: why the controller has no tuning for other benches (shown when a pairing is skipped)
+    tuning_note: str = ""
+
+    @property
+    def required_signals(self) -> tuple[str, ...]:
+        """The state signals the law reads (its class's ``required_signals``)."""
+        return tuple(getattr(self.law_factory, "__self__", None).required_signals)
+
+    @property
+    def benches(self) -> tuple[str, ...]:
+        """Benches it has nominal parameters for: home bench first."""
+        return (self.bench, *(b for b in self.tunings if b != self.bench))
+
+    def preset_for(self, bench: str | None) -> str:
+        """The preset of its tuning for ``bench`` (None: the home bench)."""
+        if bench is None or bench == self.bench:
+            return self.preset
+        try:
+            return self.tunings[bench]
+        except KeyError:
+            reason = f" ({self.tuning_note})" if self.tuning_note else ""
+            raise ValueError(
+                f"controller {self.name!r} has no tuning for bench {bench!r}; it has {', '.join(self.benches)}{reason}"
+            ) from None
 
 
 #: the paper's sec. 4 gains where the bench preset differs (Gamma2 only rescaled by 1/c^2)
@@ -86,6 +128,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
             description="adaptive backstepping sliding mode + smooth dead-zone inverse, Wang et al. 2022 (bench-tuned)",
             bench="pump_cylinder",
             law="wang2022_absmc_dz",
+            actuators=(PUMP_MOTOR,),
         ),
         ControllerSpec(
             name="pid",
@@ -95,6 +138,8 @@ CONTROLLERS: dict[str, ControllerSpec] = {
             description="PID, filtered derivative, anti-windup (baseline of Wang et al. 2022; bench-tuned)",
             bench="pump_cylinder",
             law="pid",
+            actuators=ALL_ACTUATORS,
+            tunings={},
         ),
         ControllerSpec(
             name="fat-amssc",
@@ -104,6 +149,8 @@ CONTROLLERS: dict[str, ControllerSpec] = {
             description="FAT-based adaptive multiple-surface sliding control, Huang & Tsai 2008 (bench-tuned, no pressures)",
             bench="pneumatic_cylinder",
             law="huang2008_fat_amssc",
+            actuators=ALL_ACTUATORS,
+            tunings={},
         ),
         ControllerSpec(
             name="fat-amssc-paper",
@@ -113,6 +160,8 @@ CONTROLLERS: dict[str, ControllerSpec] = {
             description="Huang & Tsai 2008 FAT-AMSSC with the paper's gains (K = [1000, 100, 2], c = 1, Q = 100 I, sigma = 1)",
             bench="pneumatic_cylinder",
             law="huang2008_fat_amssc",
+            actuators=ALL_ACTUATORS,
+            tuning_note="the paper's gains are for its pneumatic rig; fat-amssc has the other benches' tunings",
         ),
     )
 }
@@ -135,23 +184,50 @@ def _load_preset(name: str) -> dict[str, Any]:
     return load_preset(name)
 
 
-def preset_mapping(name: str) -> dict[str, Any]:
-    """The full flat parameter mapping the law of controller ``name`` is built from (no overrides)."""
+def preset_mapping(name: str, bench: str | None = None) -> dict[str, Any]:
+    """The full flat parameter mapping the law of controller ``name`` is built from (no overrides).
+
+    ``bench``: the bench it will drive (None: its home bench); its tuning preset is the base.
+    The name's own ``overrides`` belong to its home tuning.
+    """
     spec = controller_spec(name)
-    mapping = _load_preset(spec.preset)
+    preset = spec.preset_for(bench)
+    mapping = _load_preset(preset)
     if spec.law and mapping.get("law", spec.law) != spec.law:
-        raise ValueError(f"preset {spec.preset!r} is for law {mapping.get('law')!r}, controller {name!r} needs {spec.law!r}")
-    mapping.update(spec.overrides)
+        raise ValueError(f"preset {preset!r} is for law {mapping.get('law')!r}, controller {name!r} needs {spec.law!r}")
+    if preset == spec.preset:
+        mapping.update(spec.overrides)
     return mapping
 
 
-def make_law(name: str, overrides: Mapping[str, Any] | None = None) -> ControlLaw:
-    """Build the law of controller ``name``: preset, then the name's overrides, then ``overrides``."""
+def _tuning_bench(spec: ControllerSpec, bench: str | None, overrides: Mapping[str, Any]) -> str | None:
+    """The bench whose tuning to start from: the argument, else a ``bench`` parameter, else the
+    bench whose tuning preset a ``preset`` parameter names (a tuning's own parameter file)."""
+    if bench:
+        return bench
+    if overrides.get("bench"):
+        return str(overrides["bench"])
+    preset = overrides.get("preset")
+    for tuned_bench, tuned_preset in spec.tunings.items():
+        if preset == tuned_preset:
+            return tuned_bench
+    return None
+
+
+def tuning_preset(name: str, overrides: Mapping[str, Any] | None = None, bench: str | None = None) -> str:
+    """The preset :func:`make_law` starts from for these arguments."""
     spec = controller_spec(name)
-    mapping = preset_mapping(name)
+    return spec.preset_for(_tuning_bench(spec, bench, overrides or {}))
+
+
+def make_law(name: str, overrides: Mapping[str, Any] | None = None, bench: str | None = None) -> ControlLaw:
+    """Build the law of controller ``name`` for ``bench`` (None: see :func:`_tuning_bench`):
+    that bench's tuning preset, then the name's overrides (home bench), then ``overrides``."""
+    spec = controller_spec(name)
+    if overrides is not None and not isinstance(overrides, Mapping):
+        raise ValueError(f"overrides must be a mapping, got {type(overrides).__name__}")
+    mapping = preset_mapping(name, _tuning_bench(spec, bench, overrides or {}))
     if overrides:
-        if not isinstance(overrides, Mapping):
-            raise ValueError(f"overrides must be a mapping, got {type(overrides).__name__}")
         law = overrides.get("law")
         if law not in (None, "", spec.law):
             raise ValueError(f"law {law!r} does not match controller {name!r} (law {spec.law!r})")

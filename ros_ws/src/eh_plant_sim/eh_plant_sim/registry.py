@@ -1,4 +1,9 @@
-"""Which plant model class serves which bench name."""
+"""Which plant model class serves which bench name, and what a controller finds there.
+
+``actuator`` names the kind of actuator the bench's command drives (a controller
+declares the kinds it can drive, eh_controllers.registry); ``signal_names`` are
+the signals its state carries, ``command_name`` and ``command_limits`` its command.
+"""
 
 from __future__ import annotations
 
@@ -14,6 +19,19 @@ class PlantSpec:
     params_class: str
     model_class: str
     description: str
+    actuator: str
+
+    @property
+    def model(self) -> type:
+        return getattr(import_module(self.module), self.model_class)
+
+    @property
+    def signal_names(self) -> tuple[str, ...]:
+        return tuple(self.model.signal_names)
+
+    @property
+    def command_name(self) -> str:
+        return str(self.model.command_name)
 
     def build(self, mapping: Mapping[str, Any]):
         module = import_module(self.module)
@@ -30,6 +48,7 @@ PLANTS = {
             params_class="ValveCylinderParams",
             model_class="ValveCylinderModel",
             description="valve-controlled double-rod cylinder (Guan & Pan 2008)",
+            actuator="servo_valve",
         ),
         PlantSpec(
             bench="pump_cylinder",
@@ -37,6 +56,7 @@ PLANTS = {
             params_class="PumpCylinderParams",
             model_class="PumpCylinderModel",
             description="pump-controlled closed-circuit cylinder with system dead-zone (Wang et al. 2022)",
+            actuator="pump_motor",
         ),
         PlantSpec(
             bench="pneumatic_cylinder",
@@ -44,6 +64,7 @@ PLANTS = {
             params_class="PneumaticCylinderParams",
             model_class="PneumaticCylinderModel",
             description="pneumatic cylinder, 5/3 proportional valve, filling payload (Huang & Tsai 2008)",
+            actuator="proportional_valve",
         ),
     )
 }
