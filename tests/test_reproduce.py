@@ -269,7 +269,7 @@ def test_reproduce_runs_experiments_over_ros_in_parallel(tmp_path, ros_env, monk
 
 
 def test_a_run_kept_incomplete_is_judged_and_flagged(tmp_path):
-    from eh_bench.reproduce import RunPlan, _Scheduler
+    from eh_bench.reproduce import RunPlan, RunScheduler
 
     runs = tmp_path / "runs"
     (runs / "s__c.incomplete" / "bag").mkdir(parents=True)
@@ -279,7 +279,7 @@ def test_a_run_kept_incomplete_is_judged_and_flagged(tmp_path):
     plan = RunPlan("s", "c", runs / "s__c", log, duration_s=1.0, status="running", started=time.monotonic())
     failed = RunPlan("s", "d", runs / "s__d", runs / "s__d.log", duration_s=1.0, status="running",
                      started=time.monotonic())
-    sched = _Scheduler([plan, failed], 1, None, lambda _: None, live=False)
+    sched = RunScheduler([plan, failed], 1, None, lambda _: None, live=False)
     sched._finish(plan, 2)
     sched._finish(failed, 2)
     assert plan.status == "incomplete" and plan.ok and plan.out_dir.name == "s__c.incomplete"

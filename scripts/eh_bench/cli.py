@@ -1,4 +1,4 @@
-"""``eh-bench``: list, run, analyse, compare and reproduce servo bench scenarios."""
+"""``eh-bench``: list, run, analyse, compare, reproduce, matrix and sweep servo bench scenarios."""
 
 from __future__ import annotations
 
@@ -33,9 +33,15 @@ def _cmd_list(args) -> int:
               + (f" (also {', '.join(others)})" if others else ""))
         if scenario.description:
             print(f"  {'':<28} {scenario.description}")
-    print("controllers:")
+    from eh_plant_sim.registry import PLANTS
+
+    from .compatibility import pairing
+
+    print("controllers (and the benches they run on, home bench first):")
     for name, spec in CONTROLLERS.items():
         print(f"  {name:<28} {spec.description}")
+        runs_on = [b for b in (spec.bench, *sorted(set(PLANTS) - {spec.bench})) if pairing(name, b).runs]
+        print(f"  {'':<28} runs on {', '.join(runs_on)}")
     return 0
 
 
@@ -122,6 +128,69 @@ def _cmd_reproduce(args) -> int:
     return 0
 
 
+def _cmd_matrix(args) -> int:
+    from .matrix import matrix
+
+    out = Path(args.out) if args.out else DEFAULT_RUNS_DIR / f"matrix_{time.strftime('%Y%m%d-%H%M%S')}"
+    summary = matrix(out, in_process=args.in_process, scenarios=args.scenario, benches=args.bench,
+                     controllers=args.controller, duration_s=args.duration, jobs=args.jobs,
+                     progress=lambda t: print(t, flush=True))
+    for board in summary["scenarios"]:
+        ranking = ", ".join(f"{r['rank']}. {r['controller']}" for r in board["ranking"])
+        print(f"  {board['scenario']:<28} by {board['ranking_metric']}: {ranking or 'no run'}")
+    return 1 if any(board["failed"] for board in summary["scenarios"]) else 0
+
+
+def _parse_bounds(items: list[str] | None) -> dict[str, float]:
+    bounds = {}
+    for item in items or ():
+        name, sep, value = item.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            bounds[name.strip()] = float(value)
+        except ValueError:
+            raise ValueError(f"--bound expects FIGURE=VALUE (e.g. max_abs_error_m=2e-4), got {item!r}") from None
+    return bounds
+
+
+def _cmd_sweep(args) -> int:
+    from .scenarios import load_scenario
+    from .sweep import sweep
+
+    scenario = load_scenario(args.scenario)
+    controller = args.controller or scenario.default_controller
+    out = Path(args.out) if args.out else (
+        DEFAULT_RUNS_DIR / f"sweep_{scenario.name}_{controller}_{time.strftime('%Y%m%d-%H%M%S')}")
+    summary = sweep(scenario, controller, args.samples, args.seed, out, duration_s=args.duration,
+                    uncertainty_path=args.uncertainty, bounds=_parse_bounds(args.bound),
+                    scheduler=args.scheduler, workers=args.workers, outliers=args.outliers,
+                    progress=lambda t: print(t, flush=True))
+    from .report import format_value, kind_of, metric_label
+
+    metric = summary["ranking_metric"]
+    dist = summary["metrics"][metric]
+    show = lambda v: format_value(v, kind_of(metric), summary)  # noqa: E731
+    print(f"  {metric_label(metric)}: median {show(dist['median'])}, p5 {show(dist['p5'])}, "
+          f"p95 {show(dist['p95'])}, worst {show(dist['max'])} (run {dist['worst_run']})")
+    if summary["met_bounds_share"] is not None:
+        print(f"  met every bound: {100 * summary['met_bounds_share']:.1f} % of {summary['runs']} runs")
+    if summary["outliers"]:
+        print(f"  replay the worst over ROS: {summary['outliers'][0]['replay']}")
+    return 130 if summary["interrupted"] else 0
+
+
+def _cmd_benchmark_sweep(args) -> int:
+    from .sweep_benchmark import format_sweep_benchmark, run_sweep_benchmark
+
+    result = run_sweep_benchmark(args.scenario, args.controller, args.samples, Path(args.json),
+                                 progress=lambda t: print(t, flush=True))
+    print()
+    print(format_sweep_benchmark(result))
+    print(f"\nwritten to {args.json}")
+    return 0
+
+
 def _cmd_benchmark_analysis(args) -> int:
     import importlib.util
 
@@ -183,6 +252,40 @@ def build_parser() -> argparse.ArgumentParser:
     main_options(reproduce)
     reproduce.set_defaults(func=_cmd_reproduce)
 
+    mat = sub.add_parser("matrix", help="every controller on every bench it can drive: one leaderboard")
+    mat.add_argument("--out", help="output directory (default: runs/matrix_<time>)")
+    mat.add_argument("--in-process", action="store_true",
+                     help="simulate in-process instead of running over ROS 2 (faster; no bags)")
+    mat.add_argument("--scenario", action="append", help="only this scenario (repeatable; default: all)")
+    mat.add_argument("--bench", action="append", help="only the scenarios of this bench (repeatable)")
+    mat.add_argument("--controller", action="append", help="only this controller (repeatable; default: all)")
+    mat.add_argument("--duration", type=float, help="cut every run to this many simulated seconds (a quick look)")
+    mat.add_argument("--jobs", type=int, help="ROS runs at a time (default: one per core)")
+    mat.set_defaults(func=_cmd_matrix)
+
+    swp = sub.add_parser("sweep", help="Monte Carlo sweep of the plant's uncertain parameters (in-process, Dask)")
+    swp.add_argument("scenario", help="scenario name (see `eh-bench list`) or a scenario YAML file")
+    swp.add_argument("--controller", help="controller name (default: the scenario's)")
+    swp.add_argument("--samples", type=int, default=100, help="runs to draw (default 100)")
+    swp.add_argument("--seed", type=int, default=1, help="seed of the draws; the same seed draws the same runs (1)")
+    swp.add_argument("--duration", type=float, help="simulated seconds per run (default: the scenario's)")
+    swp.add_argument("--uncertainty", help="spread file (default: eh_bench/uncertainty/<bench>.yaml)")
+    swp.add_argument("--bound", action="append", metavar="FIGURE=VALUE",
+                     help="an upper bound a run must meet, beside the scenario's targets (repeatable)")
+    swp.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
+    swp.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786) instead of "
+                                         "a local cluster")
+    swp.add_argument("--outliers", type=int, default=5, help="worst runs to list with a replay command (5)")
+    swp.add_argument("--out", help="output directory (default: runs/sweep_<scenario>_<controller>_<time>)")
+    swp.set_defaults(func=_cmd_sweep)
+
+    bench_sweep = sub.add_parser("benchmark-sweep", help="sweep runs per minute on 1 core and on all cores")
+    bench_sweep.add_argument("--scenario", default="guan2008-sine", help="scenario (guan2008-sine, 12 s)")
+    bench_sweep.add_argument("--controller", help="controller (default: the scenario's)")
+    bench_sweep.add_argument("--samples", type=int, default=40, help="runs per measurement (40)")
+    bench_sweep.add_argument("--json", default="runs/benchmark-sweep.json", help="where to write the figures")
+    bench_sweep.set_defaults(func=_cmd_benchmark_sweep)
+
     bench_analysis = sub.add_parser("benchmark-analysis",
                                     help="time the offline analysis of a 60 s bag beside rosbags' reader")
     bench_analysis.add_argument("--duration", type=float, default=60.0, help="simulated seconds of the bag (60)")
@@ -200,7 +303,8 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         return args.func(args)
-    except (ScenarioError, RunError, ValueError, FileNotFoundError) as exc:
+    # SweepError and UncertaintyError are ValueErrors; FileExistsError: an --out that is in use.
+    except (ScenarioError, RunError, ValueError, FileNotFoundError, FileExistsError) as exc:
         print(f"eh-bench: error: {exc}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, _Terminated):

@@ -164,7 +164,8 @@ def _finish(fig, ax, runs, title: str, ylabel: str, path: Path, window=True) -> 
         ax.axvspan(w[0], w[1], color="tab:green", alpha=0.07, label="evaluation window")
     ax.set(xlabel="time [s]", ylabel=ylabel, title=title)
     ax.grid(alpha=0.3)
-    ax.legend(loc="upper right", fontsize="small")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper right", fontsize="small")
     fig.savefig(path, dpi=110)
     return path
 

@@ -6,14 +6,15 @@ parameters per bench (tunings). A bench offers its signals and one actuator
 (eh_plant_sim.registry.PlantSpec). A pairing runs when all three match; otherwise
 the first unmet need is its reason, in that order: a missing signal cannot be
 worked around, a foreign actuator defeats a model-based law, a missing tuning
-only needs someone to tune it.
+only needs someone to tune it. Last, the tuning must command the signal the bench
+takes (the plant refuses a command of another name).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from eh_controllers.registry import CONTROLLERS, controller_spec
+from eh_controllers.registry import CONTROLLERS, controller_spec, make_law
 from eh_plant_sim.registry import PLANTS, plant_spec
 
 ACTUATOR_WORDS = {
@@ -29,6 +30,7 @@ class Pairing:
     bench: str
     runs: bool
     reason: str  # why it cannot run; for one that runs, which tuning it uses
+    tuning: str | None = None  # the preset it starts from on this bench
 
 
 def pairing(controller: str, bench: str) -> Pairing:
@@ -46,7 +48,12 @@ def pairing(controller: str, bench: str) -> Pairing:
         note = f": {spec.tuning_note}" if spec.tuning_note else ""
         return Pairing(controller, bench, False, f"it has no nominal parameters for {bench}{note}")
     home = " (its home bench)" if bench == spec.bench else ""
-    return Pairing(controller, bench, True, f"tuning {spec.preset_for(bench)}{home}")
+    tuning = spec.preset_for(bench)
+    commands = make_law(controller, bench=bench).command_name
+    if commands != plant.command_name:
+        return Pairing(controller, bench, False,
+                       f"its tuning {tuning} commands {commands}; {bench} takes {plant.command_name}")
+    return Pairing(controller, bench, True, f"tuning {tuning}{home}", tuning)
 
 
 def all_pairings() -> list[Pairing]:

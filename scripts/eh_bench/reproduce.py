@@ -39,7 +39,7 @@ from .claims import FAILS, HOLDS, UNTESTED, ClaimResult, Registry, evaluate_clai
 from .document import Cell, Document, write_text_atomic
 from .progress import BagTail
 
-__all__ = ["RunPlan", "plan_runs", "reproduce", "main_options"]
+__all__ = ["RunPlan", "RunScheduler", "plan_runs", "reproduce", "main_options"]
 
 DEFAULT_RATE = 0.7          # simulated s per wall s, until a run has shown its own
 DEFAULT_OVERHEAD_S = 8.0    # start-up + closing + analysis of one run, until measured
@@ -117,7 +117,7 @@ def _fmt_duration(seconds: float) -> str:
     return f"{h} h {m:02d} min"
 
 
-class _Scheduler:
+class RunScheduler:
     """Starts ``eh-bench run`` subprocesses, follows them, prints progress."""
 
     def __init__(self, plans: list[RunPlan], jobs: int, duration_s: float | None,
@@ -528,7 +528,7 @@ def reproduce(out: Path | str, *, registry_path: str | Path | None = None, jobs:
              f"{sim_total:g} s simulated), {jobs} at a time, into {out}")
     started = time.monotonic()
     live = sys.stdout.isatty() if live is None else live
-    _Scheduler(plans, jobs, duration_s, progress, live).run()
+    RunScheduler(plans, jobs, duration_s, progress, live).run()
     wall = time.monotonic() - started
 
     figures = _analyse(plans, registry, out, progress)

@@ -95,6 +95,27 @@ class Scenario:
             events=events,
         )
 
+    def to_mapping(self) -> dict[str, Any]:
+        """The scenario as a scenario file's mapping: ``from_mapping(to_mapping())`` gives it back."""
+        out: dict[str, Any] = {
+            "name": self.name,
+            "description": self.description,
+            "bench": self.bench,
+            "plant_preset": self.plant_preset,
+            "default_controller": self.default_controller,
+            "controllers": list(self.controllers),
+            "reference": dict(self.reference),
+            "duration_s": self.duration_s,
+            "evaluation_window_s": list(self.evaluation_window_s),
+            "seed": self.seed,
+        }
+        for key in ("targets", "paper", "plant_overrides"):
+            if getattr(self, key):
+                out[key] = {k: (dict(v) if isinstance(v, Mapping) else v) for k, v in getattr(self, key).items()}
+        if self.events:
+            out["events"] = [event.to_mapping() for event in self.events]
+        return out
+
     def window_for(self, duration_s: float) -> tuple[float, float]:
         """The evaluation window, cut to a run of ``duration_s``."""
         start, end = self.evaluation_window_s
