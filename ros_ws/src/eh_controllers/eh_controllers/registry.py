@@ -139,7 +139,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
             bench="pump_cylinder",
             law="pid",
             actuators=ALL_ACTUATORS,
-            tunings={},
+            tunings={"valve_cylinder": "pid_guan2008", "pneumatic_cylinder": "pid_huang2008"},
         ),
         ControllerSpec(
             name="fat-amssc",
@@ -150,7 +150,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
             bench="pneumatic_cylinder",
             law="huang2008_fat_amssc",
             actuators=ALL_ACTUATORS,
-            tunings={},
+            tunings={"valve_cylinder": "fat_amssc_guan2008", "pump_cylinder": "fat_amssc_wang2022"},
         ),
         ControllerSpec(
             name="fat-amssc-paper",

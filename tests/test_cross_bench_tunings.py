@@ -1,0 +1,132 @@
+"""The tunings of ``pid`` and ``fat-amssc`` for the benches other than their home bench.
+
+Presets pid_guan2008, pid_huang2008, fat_amssc_guan2008, fat_amssc_wang2022
+(scripts/studies/tune_cross_bench.py; docs/controllers/pid.md and
+docs/controllers/huang2008_fat_amssc.md, "On the other benches"). Each runnable tuning is
+simulated in process on its bench for a few seconds (its figures are reached inside the
+first seconds of the evaluation window) and must beat a bound measured with margin and
+be far better than the home gains moved to that bench with only the command changed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from eh_bench.compatibility import pairing
+from eh_bench.inprocess import simulate
+from eh_bench.parameter_files import plant_model_parameters
+from eh_bench.scenarios import ScenarioError, load_scenario
+from eh_controllers.presets import load_preset
+from eh_controllers.registry import controller_spec, make_law, preset_mapping, tuning_preset
+from eh_plant_sim.registry import PLANTS
+
+#: preset -> (controller, bench, command limits, output offset / valve null)
+TUNINGS = {
+    "pid_guan2008": ("pid", "valve_cylinder", (-10.0, 10.0), 0.0),
+    "pid_huang2008": ("pid", "pneumatic_cylinder", (0.0, 10.0), 5.0),
+    "fat_amssc_guan2008": ("fat-amssc", "valve_cylinder", (-10.0, 10.0), 0.0),
+    "fat_amssc_wang2022": ("fat-amssc", "pump_cylinder", (-10.0, 10.0), 0.0),
+}
+
+#: (preset, scenario, duration s, bound on max|e| over the window in m, measured max|e| in m)
+RUNS = [
+    ("pid_guan2008", "guan2008-sine", 4.0, 0.5e-3, 0.397e-3),
+    # tuned on the nominal rig alone the PID gets 0.21 mm there and 26 mm here (limit cycle)
+    ("pid_guan2008", "guan2008-sine-long-pipes", 4.0, 0.5e-3, 0.408e-3),
+    ("pid_huang2008", "huang2008-step", 5.0, 0.4e-3, 0.255e-3),
+    ("fat_amssc_guan2008", "guan2008-sine", 4.0, 1.3e-3, 1.019e-3),
+    ("fat_amssc_guan2008", "guan2008-sine-long-pipes", 4.0, 1.3e-3, 1.022e-3),
+]
+
+#: a run's command at a limit for more than this share of the window: a limit cycle
+MAX_SATURATED = 0.05
+
+_OUTPUT_KEYS = ("command_name", "command_limits", "output_offset", "valve_null_voltage_v", "output_gain_v",
+                "command_min_v", "command_max_v")
+
+
+def _home_gains(controller: str) -> dict:
+    """The home preset's parameters without its output settings (those stay the bench tuning's)."""
+    return {k: v for k, v in preset_mapping(controller).items()
+            if k not in _OUTPUT_KEYS and k not in ("preset", "law", "controller", "bench")
+            and not k.startswith("reference.")}
+
+
+def _figures(run, scenario) -> dict:
+    e = run.tracking_error()
+    w = run.in_window()
+    lo, hi = PLANTS[scenario.bench].model.command_limits
+    u = run.command
+    return {
+        "max_abs_error_m": float(np.max(np.abs(e[w]))),
+        "saturated": float(np.mean((u[w] <= lo + 1e-9) | (u[w] >= hi - 1e-9))),
+    }
+
+
+def _assert_inside_the_stroke(run, scenario) -> None:
+    x = run.column("x_m")
+    stroke = float(plant_model_parameters(scenario, scenario.seed)["stroke_m"])
+    margin = 1e-3 * stroke
+    if scenario.bench == "pneumatic_cylinder":  # x = 0 is the retracted stop it starts at (homing)
+        assert x.max() < stroke - margin
+        assert x[run.t_s >= 1.0].min() > margin
+    else:                                       # x = 0 is mid-stroke
+        assert np.abs(x).max() < stroke / 2.0 - margin
+
+
+@pytest.mark.parametrize("preset", sorted(TUNINGS))
+def test_each_tuning_is_registered_and_builds_for_its_bench(preset):
+    controller, bench, limits, offset = TUNINGS[preset]
+    spec = controller_spec(controller)
+    assert spec.tunings[bench] == preset != spec.preset
+    assert tuning_preset(controller, bench=bench) == preset
+    mapping = load_preset(preset)
+    assert mapping["preset"] == preset
+    assert mapping["controller"] == controller and mapping["law"] == spec.law
+    law = make_law(controller, bench=bench)
+    assert tuple(law.command_limits) == limits == tuple(PLANTS[bench].model.command_limits)
+    assert mapping.get("output_offset", mapping.get("valve_null_voltage_v")) == offset
+    # the preset's own numbers, not the home tuning's
+    assert law.config_mapping() != make_law(controller).config_mapping()
+
+
+@pytest.mark.parametrize("preset, scenario_name, duration_s, bound_m, measured_m", RUNS,
+                         ids=[f"{r[0]}-{r[1]}" for r in RUNS])
+def test_the_tuning_tracks_its_bench_within_the_measured_bound(preset, scenario_name, duration_s, bound_m,
+                                                               measured_m):
+    controller = TUNINGS[preset][0]
+    scenario = load_scenario(scenario_name)
+    run = simulate(scenario, controller, duration_s=duration_s)
+    assert np.all(np.isfinite(run.state)) and np.all(np.isfinite(run.command))
+    _assert_inside_the_stroke(run, scenario)
+    figures = _figures(run, scenario)
+    assert figures["saturated"] <= MAX_SATURATED
+    assert figures["max_abs_error_m"] < bound_m
+    assert figures["max_abs_error_m"] == pytest.approx(measured_m, rel=0.1)
+
+
+@pytest.mark.parametrize("preset, scenario_name, duration_s, factor", [
+    ("pid_guan2008", "guan2008-sine", 4.0, 20.0),        # home gains: 15.9 mm, valve at a limit 99 % of the time
+    ("pid_huang2008", "huang2008-step", 5.0, 100.0),     # 308 mm, 0/10 V limit cycle
+    ("fat_amssc_guan2008", "guan2008-sine", 4.0, 8.0),   # 11.5 mm, 36 % saturated
+])
+def test_the_home_gains_moved_to_the_bench_are_much_worse(preset, scenario_name, duration_s, factor):
+    controller = TUNINGS[preset][0]
+    scenario = load_scenario(scenario_name)
+    tuned = _figures(simulate(scenario, controller, duration_s=duration_s), scenario)
+    home = _figures(simulate(scenario, controller, duration_s=duration_s,
+                             law_overrides=_home_gains(controller)), scenario)
+    assert home["max_abs_error_m"] > factor * tuned["max_abs_error_m"]
+    assert home["saturated"] > 0.25 > MAX_SATURATED >= tuned["saturated"]
+
+
+def test_fat_amssc_on_the_pump_bench_is_refused_for_its_command_name():
+    # Huang2008FatAmsscLaw always names its command valve_voltage_V; the pump takes
+    # motor_command_V. When the law learns the pump's command name, this pairing runs and
+    # fat_amssc_wang2022 (the design rule's start point) has to be tuned: tune_cross_bench.py.
+    verdict = pairing("fat-amssc", "pump_cylinder")
+    assert not verdict.runs
+    assert "fat_amssc_wang2022" in verdict.reason and "motor_command_V" in verdict.reason
+    with pytest.raises(ScenarioError, match="motor_command_V"):
+        simulate(load_scenario("wang2022-s-curve"), "fat-amssc", duration_s=0.01)
