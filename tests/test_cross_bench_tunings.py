@@ -16,7 +16,7 @@ import pytest
 from eh_bench.compatibility import pairing
 from eh_bench.inprocess import simulate
 from eh_bench.parameter_files import plant_model_parameters
-from eh_bench.scenarios import ScenarioError, load_scenario
+from eh_bench.scenarios import load_scenario
 from eh_controllers.presets import load_preset
 from eh_controllers.registry import controller_spec, make_law, preset_mapping, tuning_preset
 from eh_plant_sim.registry import PLANTS
@@ -121,12 +121,21 @@ def test_the_home_gains_moved_to_the_bench_are_much_worse(preset, scenario_name,
     assert home["saturated"] > 0.25 > MAX_SATURATED >= tuned["saturated"]
 
 
-def test_fat_amssc_on_the_pump_bench_is_refused_for_its_command_name():
-    # Huang2008FatAmsscLaw always names its command valve_voltage_V; the pump takes
-    # motor_command_V. When the law learns the pump's command name, this pairing runs and
-    # fat_amssc_wang2022 (the design rule's start point) has to be tuned: tune_cross_bench.py.
+def test_fat_amssc_drives_the_pump_and_holds_a_micrometre_band():
+    # The law names its command after the bench (command_name: motor_command_V in the tuning).
     verdict = pairing("fat-amssc", "pump_cylinder")
-    assert not verdict.runs
-    assert "fat_amssc_wang2022" in verdict.reason and "motor_command_V" in verdict.reason
-    with pytest.raises(ScenarioError, match="motor_command_V"):
-        simulate(load_scenario("wang2022-s-curve"), "fat-amssc", duration_s=0.01)
+    assert verdict.runs and verdict.tuning == "fat_amssc_wang2022"
+    scenario = load_scenario("wang2022-s-curve")
+    run = simulate(scenario, "fat-amssc", duration_s=8.0)   # the 0.1 mm step at 5 s, held 3 s
+    assert np.all(np.isfinite(run.state)) and np.all(np.isfinite(run.command))
+    _assert_inside_the_stroke(run, scenario)
+    figures = _figures(run, scenario)
+    assert figures["saturated"] == 0.0
+    e = run.tracking_error()
+    hold = run.t_s >= 7.4                                   # the last 20 % of the 5..8 s window
+    band = float(np.max(np.abs(e[hold])))
+    assert band < 2.0e-6                                    # measured 1.1 um (the 0.1 um sensor's 11 counts)
+    # the design-rule start point the search began from is far worse
+    x0 = {"k1_per_s": 74.415, "k2_per_s": 32.251, "k3_per_s": 180.0, "q_f": 2.546e-08, "sigma_2": 5.124e-12}
+    start = simulate(scenario, "fat-amssc", duration_s=8.0, law_overrides=x0)
+    assert float(np.max(np.abs(start.tracking_error()[hold]))) > 3 * band

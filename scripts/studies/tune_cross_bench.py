@@ -42,10 +42,9 @@ not start at, or (tracking cost) holds the command at a limit for more than 5 % 
 evaluation window: a bang-bang limit cycle of the valve is not a tuning
 (tune_wang2022's cost: J = 1000 when the run leaves +-1 mm).
 
-``fat_amssc_wang2022`` holds the design-rule start point only: the law names its command
-valve_voltage_V whatever the preset says (Huang2008FatAmsscLaw has no command_name
-parameter), the pump bench takes motor_command_V, so the pairing does not run
-(eh_bench.compatibility) and ``tune fat_amssc_wang2022`` says so and stops.
+``fat_amssc_wang2022`` is tuned on tune_wang2022's own step cost (the cost absmc-dz and
+pid were tuned on); its preset names the pump's command (command_name: motor_command_V).
+A pairing that does not run (eh_bench.compatibility) stops ``tune`` with its reason.
 
 Usage (repository root, venv active; one tuning at a time, 0.5-3 min each)::
 

@@ -48,6 +48,7 @@ controller:
     output_gain_v: 1.0
     command_min_v: -10.0
     command_max_v: 10.0
+    command_name: valve_voltage_V   # the bench's command (the plant refuses another name)
     # the reference of the bench's experiment (guan2008-sine), so that ros2 run / launch
     # track something out of the box; eh-bench run passes its scenario's instead
     reference:

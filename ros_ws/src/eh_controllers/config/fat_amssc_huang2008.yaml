@@ -38,6 +38,7 @@ controller:
     output_gain_v: 1.0
     command_min_v: 0.0
     command_max_v: 10.0
+    command_name: valve_voltage_V   # the bench's command (the plant refuses another name)
     # the reference of the paper's experiment (huang2008-step), so that ros2 run / launch
     # track something out of the box; eh-bench run passes its scenario's instead
     reference:

@@ -5,11 +5,9 @@
 # (-0.047 .. +0.028 V). The law reads x and v only.
 # ROS 2 parameter file for the controller node (--ros-args --params-file ...), also
 # read by the in-process path via eh_controllers.presets.load_preset("fat_amssc_wang2022").
-# NOT TUNED YET: these are the design-rule start point x0 of scripts/studies/
-# tune_cross_bench.py (design fat_amssc_wang2022). The law's command is always named
-# valve_voltage_V (Huang2008FatAmsscLaw has no command_name parameter), and the bench
-# refuses a command of another name than motor_command_V, so the pairing does not run
-# and the search (tune fat_amssc_wang2022, tune_wang2022's cost) cannot evaluate it.
+# Tuned with scripts/studies/tune_cross_bench.py (tune fat_amssc_wang2022: the design-rule
+# start point x0 below each tuned value, then tune_wang2022's search and cost, 100 runs of
+# wang2022-s-curve, search seed 2022). The law names its command motor_command_V here.
 # Every number: docs/controllers/huang2008_fat_amssc.md, section "On the other benches".
 # Floats carry a '.' (ROS 2 rejects mixed int/float arrays).
 controller:
@@ -23,9 +21,9 @@ controller:
     # c = 2G (G/c = 0.5, the home rule)
     c_gain: 2.3441e+04
     # triple pole p = 60 rad/s of the linearised design model (the home rule)
-    k1_per_s: 74.415
-    k2_per_s: 32.251
-    k3_per_s: 180.0
+    k1_per_s: 241.0   # tuned (design rule: 74.415)
+    k2_per_s: 0.1679   # tuned (design rule: 32.251)
+    k3_per_s: 5.487   # tuned (design rule: 180.0)
     # FAT: 7-term Fourier basis (paper), basis period 1000 s as at home (steps and holds)
     fourier_terms: 7
     basis_frequency_rad_s: 6.283185307179586e-03
@@ -33,10 +31,10 @@ controller:
     # crossover kv k1/(c q_F) = 20 rad/s (the tuned pid's kp kv) -> q_F; sigma_2 for a
     # 0.1 um offset with |F_hat| ~ c x3 = c 1.77 V 35 s (the holding command, 238 r/min,
     # integrated over the run). Qg, Q3, sigma3 as the paper
-    q_f: 2.546e-08
+    q_f: 1.716e-08   # tuned (design rule: 2.546e-08)
     q_g: 100.0
     q_3: 100.0
-    sigma_2: 5.124e-12
+    sigma_2: 4.863e-11   # tuned (design rule: 5.124e-12)
     sigma_3: 1.0
     initial_weights_f: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # paper: [1, 0, ..., 0]
     initial_weights_g: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
@@ -47,6 +45,7 @@ controller:
     output_gain_v: 1.0
     command_min_v: -10.0
     command_max_v: 10.0
+    command_name: motor_command_V   # the pump bench's command (the plant refuses another name)
     # the reference of the bench's experiment (wang2022-s-curve), so that ros2 run / launch
     # track something out of the box; eh-bench run passes its scenario's instead
     reference:
