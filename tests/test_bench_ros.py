@@ -26,7 +26,7 @@ from eh_bench.runner import run_bench
 from eh_bench.scenarios import load_scenario
 from eh_msgs_util import qos, topics
 from eh_msgs_util.contract import command_layout, state_layout
-from eh_msgs_util.timebase import TICK_PERIOD_NS
+from eh_msgs_util.timebase import CLOCK_EVERY_TICKS, TICK_PERIOD_NS
 from rosnodes import node_processes, spin_until
 
 pytestmark = pytest.mark.ros
@@ -127,7 +127,7 @@ def test_run_records_a_complete_bag_that_standard_readers_open(tmp_path):
         counts = reader(out / "bag")
         assert counts["/bench/state"] == 1500, reader.__name__
         assert counts["/bench/command"] == 1500, reader.__name__
-        assert counts["/bench/reference"] == 1500 and counts["/clock"] == 1500
+        assert counts["/bench/reference"] == 1500 and counts["/clock"] == 1500 // CLOCK_EVERY_TICKS
         assert counts["/bench/plant_info"] == 1 and counts["/bench/controller_info"] == 1
     metrics = result.metrics
     assert metrics["scenario"] == "guan2008-sine" and metrics["controller"] == "asmc"
@@ -175,6 +175,34 @@ def test_two_benches_at_once_do_not_hear_each_other(tmp_path):
     assert (a["controller"], b["controller"]) == ("asmc-noadapt", "asmc")
     counts_a = _bag_topic_counts_with_mcap(results["a"].bag_dir)
     assert counts_a["/bench/plant_info"] == 1 and counts_a["/bench/controller_info"] == 1
+
+
+def _payloads_by_topic(bag_dir, topics_wanted):
+    (mcap_file,) = list(bag_dir.glob("*.mcap"))
+    payloads = {topic: [] for topic in topics_wanted}
+    with mcap_file.open("rb") as stream:
+        for _schema, channel, message in make_reader(stream).iter_messages(log_time_order=False):
+            if channel.topic in payloads:
+                payloads[channel.topic].append(message.data)
+    return payloads
+
+
+def test_lockstep_twice_with_one_seed_records_the_same_bytes(tmp_path):
+    """The per-tick messages of the loop are built as CDR bytes with zero padding, so two
+    lockstep runs with one seed record byte-identical states, commands, references and
+    estimates (timing and receive times are wall-clock, and differ)."""
+    scenario = load_scenario("guan2008-sine")
+    wanted = ("/bench/state", "/bench/command", "/bench/reference", "/bench/estimates", "/clock")
+    runs = [
+        run_bench(scenario, "asmc", tmp_path / name, duration_s=1.0, seed=7, progress=lambda _t: None)
+        for name in ("a", "b")
+    ]
+    first, second = (_payloads_by_topic(run.bag_dir, wanted) for run in runs)
+    for topic in wanted:
+        expected = 1000 // CLOCK_EVERY_TICKS if topic == "/clock" else 1000
+        assert len(first[topic]) == expected, topic
+        # recorded in arrival order, which is tick order for one publisher
+        assert first[topic] == second[topic], topic
 
 
 @contextmanager

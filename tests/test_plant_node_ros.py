@@ -16,7 +16,7 @@ from std_msgs.msg import String
 
 from eh_msgs_util import qos, topics
 from eh_msgs_util.contract import command_layout, decode_info, state_layout
-from eh_msgs_util.timebase import TICK_PERIOD_NS
+from eh_msgs_util.timebase import CLOCK_EVERY_TICKS, TICK_PERIOD_NS
 from rosnodes import node_processes, spin_until
 
 pytestmark = pytest.mark.ros
@@ -79,7 +79,10 @@ def test_lockstep_plant_answers_each_command_with_the_next_tick(probe, tmp_path,
     ticks = [s.tick for s in states]
     assert ticks == list(range(500)), "every tick once, in order"
     assert all(s.stamp_ns == s.tick * TICK_PERIOD_NS for s in states)
-    assert [c.clock.sec * 10**9 + c.clock.nanosec for c in clocks] == [t * TICK_PERIOD_NS for t in ticks]
+    # /clock at 100 Hz: every CLOCK_EVERY_TICKS-th tick's time
+    assert [c.clock.sec * 10**9 + c.clock.nanosec for c in clocks] == [
+        t * TICK_PERIOD_NS for t in ticks if t % CLOCK_EVERY_TICKS == 0
+    ]
     assert statuses[-1]["last_tick"] == 499
     assert infos and infos[0]["signal_names"] == list(SIGNALS)
     assert infos[0]["command_limits"] == [-10.0, 10.0]

@@ -18,6 +18,7 @@ from eh_bench.bagio import read_bench_bag
 from eh_bench.inprocess import simulate
 from eh_bench.runner import run_bench
 from eh_bench.scenarios import load_scenario
+from eh_msgs_util.timebase import CLOCK_EVERY_TICKS
 
 pytestmark = pytest.mark.ros
 
@@ -47,8 +48,9 @@ def pneumatic_run(tmp_path_factory):
 def test_bag_is_complete_and_self_describing(pneumatic_run):
     _scenario, result = pneumatic_run
     counts, names = _topic_counts_and_state_names(result.bag_dir)
-    for topic in ("/bench/state", "/bench/command", "/bench/reference", "/bench/estimates", "/clock"):
+    for topic in ("/bench/state", "/bench/command", "/bench/reference", "/bench/estimates"):
         assert counts[topic] == TICKS, topic
+    assert counts["/clock"] == -(-TICKS // CLOCK_EVERY_TICKS)  # ticks 0, 10, 20, ...
     assert counts["/bench/plant_info"] == 1 and counts["/bench/controller_info"] == 1
     assert names == ["tick", *SIGNALS]
     rec = read_bench_bag(result.bag_dir)

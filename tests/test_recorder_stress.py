@@ -14,6 +14,7 @@ import pytest
 from eh_bench.bagio import read_bench_bag
 from eh_bench.runner import run_bench
 from eh_bench.scenarios import load_scenario
+from eh_msgs_util.timebase import CLOCK_EVERY_TICKS
 
 pytestmark = pytest.mark.ros
 
@@ -32,7 +33,7 @@ def test_recorder_drops_nothing_for_60_s_in_real_time_under_load(tmp_path):
     # What the plant published (every tick) is all in the bag.
     assert metrics["state_messages"] == 60_000 and metrics["ticks_missing"] == 0
     counts = metrics["message_counts"]
-    assert counts["/bench/timing"] == 60_000 and counts["/clock"] == 60_000
+    assert counts["/bench/timing"] == 60_000 and counts["/clock"] == 60_000 // CLOCK_EVERY_TICKS
     # Every command the plant received and applied is in the bag too. (Under load the
     # controller itself may skip states, and a skipped state has no command at all:
     # that is the controller's lateness, reported in timing, not a recorder drop.)

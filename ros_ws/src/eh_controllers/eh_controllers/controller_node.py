@@ -6,6 +6,10 @@ reference and the law's adaptive estimates for the same tick. Time is the
 plant's (the state's tick), so the law behaves identically in lockstep, in real
 time and in the in-process simulation.
 
+States are read from their CDR bytes and the three messages go out as CDR bytes
+(``eh_msgs_util.cdr.JointStateCodec``): at 1 kHz, building and converting Python
+message objects would cost more than the law.
+
 Parameters (ROS 2 parameter file, ``controller: ros__parameters:``):
   controller                    registered controller name, e.g. ``asmc``
   reference.*                   the trajectory, e.g. ``reference.type: sine``
@@ -27,6 +31,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from eh_msgs_util import qos, topics
+from eh_msgs_util.cdr import JointStateCodec, deserialize_joint_state
 from eh_msgs_util.contract import (
     ContractError,
     command_layout,
@@ -89,6 +94,10 @@ class ControllerNode(Node):
         self._command_layout = command_layout(self._law.command_name)
         self._reference_layout = reference_layout()
         self._estimates_layout = estimates_layout(tuple(self._law.estimates()))
+        self._command_codec = JointStateCodec(self._command_layout.names)
+        self._reference_codec = JointStateCodec(self._reference_layout.names)
+        self._estimates_codec = JointStateCodec(self._estimates_layout.names)
+        self._state_codec: JointStateCodec | None = None
         self._command_pub = self.create_publisher(JointState, topics.COMMAND, qos.SIGNAL_QOS)
         self._reference_pub = self.create_publisher(JointState, topics.REFERENCE, qos.SIGNAL_QOS)
         self._estimates_pub = self.create_publisher(JointState, topics.ESTIMATES, qos.SIGNAL_QOS)
@@ -135,20 +144,24 @@ class ControllerNode(Node):
         ):
             self._poll.cancel()
             self._state_sub = self.create_subscription(
-                JointState, topics.STATE, self._on_state, qos.SIGNAL_QOS
+                JointState, topics.STATE, self._on_state, qos.SIGNAL_QOS, raw=True
             )
             self.get_logger().info("publishers matched; listening to the state")
 
-    def _on_state(self, msg: JointState) -> None:
+    def _on_state(self, data: bytes) -> None:
         arrived_ns = time.monotonic_ns()
-        try:
-            tick, stamp_ns, values = self._decode_state(msg)
-        except ContractError as exc:
-            text = str(exc)
-            if text not in self._rejected:
-                self._rejected.add(text)
-                self.get_logger().error(f"rejected a message on {topics.STATE}: {text}")
-            return
+        codec = self._state_codec
+        decoded = codec.decode(data) if codec is not None else None
+        if decoded is None:  # the first state, or one not in the bench's own form
+            try:
+                decoded = self._decode_state(deserialize_joint_state(data, "state"))
+            except ContractError as exc:
+                text = str(exc)
+                if text not in self._rejected:
+                    self._rejected.add(text)
+                    self.get_logger().error(f"rejected a message on {topics.STATE}: {text}")
+                return
+        tick, stamp_ns, values = decoded
         t_s = tick * TICK_PERIOD_S
         signals = {name: values[i] for name, i in zip(self._required, self._indices)}
         reference = self._trajectory.evaluate(t_s)
@@ -161,9 +174,9 @@ class ControllerNode(Node):
                 f"tick {tick}: the law did not answer: {exc}", throttle_duration_sec=1.0
             )
             return
-        self._command_pub.publish(self._command_layout.encode(tick, stamp_ns, (command,)))
+        self._command_pub.publish(self._command_codec.encode(tick, stamp_ns, (command,)))
         self._reference_pub.publish(
-            self._reference_layout.encode(
+            self._reference_codec.encode(
                 tick,
                 stamp_ns,
                 (reference.xd, reference.xd_dot, reference.xd_ddot, reference.xd_dddot),
@@ -171,7 +184,7 @@ class ControllerNode(Node):
         )
         if self._estimates_layout.signals:
             self._estimates_pub.publish(
-                self._estimates_layout.encode(tick, stamp_ns, tuple(self._law.estimates().values()))
+                self._estimates_codec.encode(tick, stamp_ns, tuple(self._law.estimates().values()))
             )
         done_ns = time.monotonic_ns()
         period_s = (arrived_ns - self._last_state_ns) * 1e-9 if self._last_state_ns is not None else None
@@ -208,6 +221,7 @@ class ControllerNode(Node):
             from eh_msgs_util.contract import state_layout
 
             self._state_layout = state_layout(names[1:])
+            self._state_codec = JointStateCodec(self._state_layout.names)
             self._state_names = names
             self._indices = [names.index(name) - 1 for name in self._required]
         sample = self._state_layout.decode(msg)

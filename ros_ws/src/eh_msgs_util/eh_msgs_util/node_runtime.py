@@ -1,9 +1,10 @@
 """How every bench node process starts, spins and stops.
 
 One place owns the process lifecycle so that all nodes behave alike: discovery
-kept on this machine, SIGINT and SIGTERM end the spin loop cleanly (no Python
-traceback, the node's ``close()`` runs so a recorder finishes its bag), and the
-exit code says whether the node finished its job.
+kept on this machine, the bench's Fast DDS profile (``eh_msgs_util.dds_profile``),
+SIGINT and SIGTERM end the spin loop cleanly (no Python traceback, the node's
+``close()`` runs so a recorder finishes its bag), and the exit code says whether
+the node finished its job.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import signal
 import sys
 from typing import Callable, Protocol
 
+from .dds_profile import use_bench_profile
 from .environment import keep_discovery_local
 
 
@@ -59,8 +61,28 @@ def make_executor():
     return SingleThreadedExecutor()
 
 
+def spin(executor, timeout_s: float) -> None:
+    """Take callbacks for ``timeout_s``.
+
+    A node that keeps its own schedule asks for less than ``IDLE_SPIN_TIMEOUT_S``
+    and gets one callback at most (``spin_once``), so that it has the thread back
+    in time. Otherwise the executor runs every callback that comes for the whole
+    ``timeout_s`` without returning to this loop in between: at several thousand
+    messages a second, a ``spin_once`` per message is measurably slower (the
+    Jazzy EventsExecutor's ``spin`` takes no timeout, but waiting on a future that
+    never completes is the same loop).
+    """
+    if timeout_s < IDLE_SPIN_TIMEOUT_S:
+        executor.spin_once(timeout_sec=timeout_s)
+    else:
+        from rclpy.task import Future
+
+        executor.spin_until_future_complete(Future(), timeout_sec=timeout_s)
+
+
 def run_node(make_node: Callable[[], BenchNode], argv: list[str] | None = None) -> int:
     keep_discovery_local()
+    use_bench_profile()
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
@@ -91,7 +113,7 @@ def run_node(make_node: Callable[[], BenchNode], argv: list[str] | None = None) 
         spin_timeout_s = getattr(node, "spin_timeout_s", lambda: IDLE_SPIN_TIMEOUT_S)
         after_spin = getattr(node, "after_spin", lambda: None)
         while not stop_requested and not node.finished():
-            executor.spin_once(timeout_sec=spin_timeout_s())
+            spin(executor, spin_timeout_s())
             after_spin()
         code = node.exit_code() if not stop_requested else 0
         return code

@@ -33,8 +33,8 @@ from std_msgs.msg import String, UInt64
 
 from . import qos, topics
 from .bag_writer import BagWriter
-from .cdr import clock_tick, joint_state_first_position
-from .timebase import TICK_PERIOD_NS, TICK_PERIOD_S
+from .cdr import FirstPositionReader, clock_tick
+from .timebase import CLOCK_EVERY_TICKS, TICK_PERIOD_NS, TICK_PERIOD_S
 from .node_runtime import ParameterError, run_node
 from .tick_tracker import TickTracker
 
@@ -54,6 +54,7 @@ RECORDED_TOPICS = (
 )
 TERMINAL_STATES = ("finished", "aborted", "stopped")
 RECORDER_SUMMARY_KEY = "eh_bench.recorder"
+#: Tracked tick by tick; ``/clock`` comes every ``CLOCK_EVERY_TICKS`` ticks.
 PER_TICK_TOPICS = (topics.STATE, topics.COMMAND, topics.REFERENCE, topics.ESTIMATES, topics.TIMING,
                    topics.CLOCK)
 #: Without these two no run is complete, whatever else arrived.
@@ -75,7 +76,10 @@ class RecorderNode(Node):
             raise ParameterError(f"output_dir: {exc}") from None
         # Every per-tick topic is followed; the run is complete when each one that
         # carried anything at all (a law may have no estimates) reached the last tick.
-        self._trackers = {topic: TickTracker() for topic in PER_TICK_TOPICS}
+        self._trackers = {
+            topic: TickTracker(CLOCK_EVERY_TICKS if topic == topics.CLOCK else 1)
+            for topic in PER_TICK_TOPICS
+        }
         self._final_status: dict | None = None
         self._expected_last_tick: int | None = None
         self._complete_since: float | None = None
@@ -100,20 +104,26 @@ class RecorderNode(Node):
         tracker = self._trackers.get(topic)
 
         if tracker is not None:
-            read_tick = (
-                (lambda data: clock_tick(data, TICK_PERIOD_NS))
-                if topic == topics.CLOCK
-                else (lambda data: int(joint_state_first_position(data)))
-            )
+            if topic == topics.CLOCK:
+                def read_tick(data: bytes) -> int:
+                    return clock_tick(data, TICK_PERIOD_NS)
+            else:
+                first_position = FirstPositionReader()
+
+                def read_tick(data: bytes) -> int:
+                    return int(first_position(data))
+            see = tracker.see
+            report = self._report_progress if topic in ESSENTIAL_TOPICS else None
 
             def on_tick_message(data: bytes) -> None:
                 write(resolved, time.time_ns(), data)
                 try:
-                    tracker.see(read_tick(data))
-                except ValueError:
+                    see(read_tick(data))
+                except (ValueError, OverflowError):
                     tracker.undecodable += 1
                     return
-                self._report_progress()
+                if report is not None:
+                    report()
             return on_tick_message
 
         if topic == topics.RUN_INFO:

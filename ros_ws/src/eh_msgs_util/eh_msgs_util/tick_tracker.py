@@ -4,9 +4,16 @@ from __future__ import annotations
 
 
 class TickTracker:
-    """Follows the ticks of one per-tick topic: how many, which are missing."""
+    """Follows the ticks of one per-tick topic: how many, which are missing.
 
-    def __init__(self) -> None:
+    ``every``: the topic carries every ``every``-th tick (0, every, 2·every, ...),
+    as ``/clock`` does; 1 for the topics with a message per tick.
+    """
+
+    def __init__(self, every: int = 1) -> None:
+        if every < 1:
+            raise ValueError(f"every must be >= 1, got {every}")
+        self.every = every
         self.received = 0
         self.first: int | None = None
         self.last: int | None = None
@@ -20,17 +27,21 @@ class TickTracker:
         if self.last is None:
             self.first = self.last = tick
             return
-        if tick == self.last + 1:
+        step = self.every
+        if tick == self.last + step:
             self.last = tick
-        elif tick > self.last + 1:
+        elif tick > self.last + step:
             self.gaps += 1
-            self.missing += tick - self.last - 1
+            self.missing += (tick - self.last) // step - 1
             self.last = tick
         else:
             self.out_of_order += 1
 
     def complete_through(self, last_tick: int) -> bool:
-        return self.first == 0 and self.last is not None and self.last >= last_tick and self.missing == 0
+        """Every tick of this topic's up to ``last_tick`` arrived (for a decimated topic,
+        up to the last multiple of ``every`` at or before it)."""
+        due = last_tick - last_tick % self.every
+        return self.first == 0 and self.last is not None and self.last >= due and self.missing == 0
 
     def summary(self) -> dict[str, int | None]:
         return {

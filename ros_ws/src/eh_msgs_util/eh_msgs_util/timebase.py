@@ -25,3 +25,10 @@ def ns_to_stamp(ns: int) -> Time:
 
 def stamp_to_ns(stamp: Time) -> int:
     return stamp.sec * NS_PER_S + stamp.nanosec
+
+
+#: ``/clock`` carries plant time every this many ticks (100 Hz), as simulators and
+#: ``ros2 bag play`` publish it: what follows sim time (a controller with
+#: ``use_sim_time``) needs no more, and a message per tick costs every subscriber a
+#: wake-up. The bench's own timing is the stamp on every per-tick message.
+CLOCK_EVERY_TICKS = 10

@@ -12,9 +12,16 @@ can hold the GIL while it waits, which stalled a second thread by tens of ms.) A
 tick k+1 is late: the older one stays applied, and the tick is counted late.
 With every command on time a real-time run equals the lockstep run.
 
-In both, time is the plant's: it publishes ``/clock`` and every stamp is
-``tick * 1 ms``. Per tick it also publishes what it measured of its own loop on
-``bench/timing``, and about once a second loop statistics on ``/diagnostics``.
+In both, time is the plant's: every stamp is ``tick * 1 ms``, and it publishes
+``/clock`` every ``CLOCK_EVERY_TICKS`` ticks (100 Hz; no node follows sim time
+closer than that, and each message costs every subscriber a wake-up). Per tick it
+also publishes what it measured of its own loop on ``bench/timing``, and about
+once a second loop statistics on ``/diagnostics``.
+
+The per-tick messages go out as CDR bytes built directly
+(``eh_msgs_util.cdr.JointStateCodec``, the same bytes rclpy would serialize) and
+commands are read from their CDR the same way: building and converting Python
+message objects cost more than the model step itself.
 
 Parameters (ROS 2 parameter file, ``plant: ros__parameters:``):
   bench                       plant model, e.g. ``valve_cylinder``
@@ -51,7 +58,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock as RosClock
@@ -63,6 +70,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String, UInt64
 
 from eh_msgs_util import qos, topics
+from eh_msgs_util.cdr import JointStateCodec, deserialize_joint_state, encode_clock
 from eh_msgs_util.contract import (
     SOURCE_NONE_YET,
     SOURCE_WATCHDOG,
@@ -76,7 +84,7 @@ from eh_msgs_util.diagnostics import OK, WARN, diagnostic_array
 from eh_msgs_util.node_runtime import ParameterError, run_node
 from eh_msgs_util.parameters import parameter_values, split_prefix, take
 from eh_msgs_util.type_check import TopicTypeWatch
-from eh_msgs_util.timebase import TICK_PERIOD_NS, TICK_PERIOD_S, ns_to_stamp
+from eh_msgs_util.timebase import CLOCK_EVERY_TICKS, TICK_PERIOD_NS, TICK_PERIOD_S
 
 from .command_guard import CommandGuard
 from .events import EventError, EventScheduler
@@ -110,6 +118,8 @@ WATCHDOG_DEFAULT_S = {"lockstep": 2.0, "realtime": 0.05}
 RECORDER_WINDOW_TICKS = 300
 CLOCK_MODES = ("lockstep", "realtime")
 POLL_PERIOD_S = 0.02
+#: Subscriber counts unchanged this long before a run starts (see PlantNode._ready).
+START_SETTLE_S = 0.1
 DIAGNOSTICS_PERIOD_S = 1.0
 IDLE_SPIN_TIMEOUT_S = 0.05
 #: How long the plant waits at the end for subscribers (the recorder) to confirm
@@ -123,8 +133,7 @@ LATE_SHARE_WARN = 0.01
 EXIT_OK, EXIT_START_TIMEOUT, EXIT_COMMAND_TIMEOUT = 0, 3, 4
 
 
-@dataclass(frozen=True)
-class TickRecord:
+class TickRecord(NamedTuple):
     """What the plant did over one period, for bench/timing."""
 
     woke_ns: int
@@ -191,6 +200,8 @@ class PlantNode(Node):
 
         self._state_layout = state_layout(self._model.signal_names)
         self._command_layout = command_layout(self._model.command_name)
+        self._state_codec = JointStateCodec(self._state_layout.names)
+        self._command_codec = JointStateCodec(self._command_layout.names)
         self._guard = CommandGuard(
             self._model.command_limits, self._model.safe_command, settings["out_of_range_commands"]
         )
@@ -202,7 +213,7 @@ class PlantNode(Node):
         duration = settings["duration_s"]
         self._end_tick = round(duration / TICK_PERIOD_S) if duration > 0 else None
 
-        self._timing_layout = timing_layout()
+        self._timing_codec = JointStateCodec(timing_layout().names)
         self._realtime = settings["clock_mode"] == "realtime"
         self._state_pub = self.create_publisher(JointState, topics.STATE, qos.SIGNAL_QOS)
         self._timing_pub = self.create_publisher(JointState, topics.TIMING, qos.SIGNAL_QOS)
@@ -216,7 +227,7 @@ class PlantNode(Node):
         self._events_pub = self.create_publisher(String, topics.EVENTS, qos.EVENTS_QOS)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._command_sub = self.create_subscription(
-            JointState, topics.COMMAND, self._on_command, qos.SIGNAL_QOS
+            JointState, topics.COMMAND, self._on_command, qos.SIGNAL_QOS, raw=True
         )
         self._command_type_watch = TopicTypeWatch(self, topics.COMMAND, "sensor_msgs/msg/JointState")
         self._recorder_tick = -1
@@ -229,6 +240,7 @@ class PlantNode(Node):
 
         self._tick = 0
         self._running = False
+        self._start_counts: tuple[tuple[int, ...], float] | None = None
         self._finishing = False
         self._done = False
         self._exit_code = EXIT_OK
@@ -334,10 +346,32 @@ class PlantNode(Node):
                 self._advance(now_ns, now_ns, watchdog=True)
 
     def _ready(self) -> bool:
+        """The subscribers are there, and discovery has settled.
+
+        A subscriber's topics are matched one by one: a recorder can be matched on the
+        state and not yet on ``bench/timing`` or ``/clock``, whose first messages it
+        would then miss (volatile topics keep nothing for late joiners). So the run
+        starts once the subscriber counts of all per-tick topics have not changed for
+        ``START_SETTLE_S``.
+        """
         wanted = self._settings["wait_for_state_subscribers"]
-        return self._state_pub.get_subscription_count() >= wanted and (
+        ready = self._state_pub.get_subscription_count() >= wanted and (
             wanted == 0 or self._command_sub.get_publisher_count() >= 1
         )
+        if not ready or wanted == 0:
+            self._start_counts = None
+            return ready
+        if self._settings["wait_for_recorder"] and self._timing_pub.get_subscription_count() < 1:
+            return False
+        counts = tuple(
+            publisher.get_subscription_count()
+            for publisher in (self._state_pub, self._timing_pub, self._clock_pub)
+        )
+        now = time.monotonic()
+        if self._start_counts is None or self._start_counts[0] != counts:
+            self._start_counts = (counts, now)
+            return False
+        return now - self._start_counts[1] >= START_SETTLE_S
 
     def _start(self) -> None:
         self._plant_info_pub.publish(encode_info(self._plant_info()))
@@ -377,25 +411,30 @@ class PlantNode(Node):
                 )
 
     # -- the loop ----------------------------------------------------------------
-    def _on_command(self, msg: JointState) -> None:
+    def _on_command(self, data: bytes) -> None:
         arrived_ns = time.monotonic_ns()
-        try:
-            sample = self._command_layout.decode(msg)
-        except ContractError as exc:
-            self._log_rejected(exc)
-            return
-        self._last_command_at = time.monotonic()
+        decoded = self._command_codec.decode(data)
+        if decoded is None:  # not in the bench's own form: the contract says what is wrong
+            try:
+                sample = self._command_layout.decode(deserialize_joint_state(data, "command"))
+            except ContractError as exc:
+                self._log_rejected(exc)
+                return
+            tick, value = sample.tick, sample.values[0]
+        else:
+            tick, value = decoded[0], decoded[2][0]
+        self._last_command_at = arrived_ns * 1e-9
         if self._realtime:
             latest = self._latest_command
-            if latest is None or sample.tick > latest[0]:
-                self._latest_command = (sample.tick, sample.values[0], arrived_ns)
+            if latest is None or tick > latest[0]:
+                self._latest_command = (tick, value, arrived_ns)
             else:
                 self._stale_commands += 1
             return
-        if not self._running or sample.tick != self._tick:
+        if not self._running or tick != self._tick:
             self._stale_commands += 1
             return
-        self._latest_command = (sample.tick, sample.values[0], arrived_ns)
+        self._latest_command = (tick, value, arrived_ns)
         self._advance(arrived_ns, arrived_ns)
 
     def _advance(self, woke_ns: int, deadline_ns: int, watchdog: bool = False) -> None:
@@ -544,36 +583,41 @@ class PlantNode(Node):
             self._publish_state(self._held_record)
 
     def _publish_state(self, record: "TickRecord | None" = None) -> None:
+        """The state of the current tick first (the controller waits for it), then the
+        timing record of the period that led to it, then /clock when due."""
         tick = self._tick
         stamp_ns = tick * TICK_PERIOD_NS
-        self._clock_pub.publish(Clock(clock=ns_to_stamp(stamp_ns)))
         self._state_pub.publish(
-            self._state_layout.encode(tick, stamp_ns, self._model.measure().tolist())
+            self._state_codec.encode(tick, stamp_ns, self._model.measure().tolist())
         )
         published_ns = time.monotonic_ns()
-        previous_ns = self._published_ns.get(tick - 1)
-        self._published_ns[tick] = published_ns
-        self._published_ns.pop(tick - 1000, None)
+        published = self._published_ns
+        previous_ns = published.get(tick - 1)
+        published[tick] = published_ns
+        published.pop(tick - 1000, None)
         if record is None:  # tick 0: nothing applied yet
             record = TickRecord(published_ns, published_ns, None, None, math.nan, SOURCE_NONE_YET, False)
-        execution_s = (published_ns - record.woke_ns) * 1e-9
+        woke_ns, deadline_ns, applied_tick, latency_ns, command, source, late = record
+        execution_s = (published_ns - woke_ns) * 1e-9
         self._timing_pub.publish(
-            self._timing_layout.encode(
+            self._timing_codec.encode(
                 tick,
                 stamp_ns,
                 (
                     (published_ns - self._start_ns) * 1e-9,
-                    (record.woke_ns - record.deadline_ns) * 1e-9 if self._realtime else 0.0,
+                    (woke_ns - deadline_ns) * 1e-9 if self._realtime else 0.0,
                     execution_s,
-                    float(record.applied_tick) if record.applied_tick is not None else math.nan,
-                    record.latency_ns * 1e-9 if record.latency_ns is not None else math.nan,
-                    record.command,
-                    float(record.source),
+                    float(applied_tick) if applied_tick is not None else math.nan,
+                    latency_ns * 1e-9 if latency_ns is not None else math.nan,
+                    command,
+                    float(source),
                 ),
             )
         )
+        if tick % CLOCK_EVERY_TICKS == 0:
+            self._clock_pub.publish(encode_clock(stamp_ns))
         period_s = (published_ns - previous_ns) * 1e-9 if previous_ns is not None else None
-        self._stats.add(period_s, execution_s, record.late and tick > 1)
+        self._stats.add(period_s, execution_s, late and tick > 1)
 
     def _publish_diagnostics(self) -> None:
         if not self._running:
