@@ -1,17 +1,20 @@
 """The Fast DDS profile every bench node starts with, unless the user has one.
 
-Two of Fast DDS's defaults stall a 1 kHz bench on a loaded machine (measured
-with ``eh-bench benchmark`` and interleaved lockstep runs, docs/ARCHITECTURE.md
-§ Time):
+With Fast DDS's defaults, lockstep runs of 10 s on a loaded 2-core machine
+lost 2–6 s in single stalls of 0.5–3 s, in which the recorder received nothing
+and the plant waited for it (interleaved runs, docs/ARCHITECTURE.md § Time).
+Two defaults fit that:
 
 * A participant receives all its shared-memory traffic through one port queue
   of 512 messages. The recorder takes five to six messages per tick, so when the
-  machine takes its CPU away for a few tens of milliseconds the queue
-  overflows and messages are dropped at the transport.
+  machine takes its CPU away for a few tens of milliseconds the queue can
+  overflow and messages are dropped at the transport.
 * A reliable writer repairs such a loss when it next sends a heartbeat, every
   3 s by default. Meanwhile the reader delivers nothing after the gap; in
-  lockstep the recorder's progress stops, and the plant waits for it: runs of
-  10 s lost 2–6 s this way.
+  lockstep the recorder's progress stops, and the plant waits for it.
+
+Raising either made such stalls rare; with both, none occurred in the runs
+measured.
 
 The profile keeps the default transports (shared memory and UDPv4; which hosts
 are reached is still set by ``ROS_AUTOMATIC_DISCOVERY_RANGE``), gives the
