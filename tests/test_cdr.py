@@ -172,3 +172,16 @@ def test_bench_dds_profile_is_used_only_where_nothing_else_is_chosen(monkeypatch
     monkeypatch.delenv("RMW_IMPLEMENTATION")
     monkeypatch.setenv(SWITCH_VARIABLE, "0")
     assert use_bench_profile() is None
+
+
+def test_benchmark_names_the_dds_settings_the_nodes_start_with(monkeypatch):
+    from eh_bench.benchmark import dds_settings
+
+    for name in (*PROFILE_VARIABLES, SWITCH_VARIABLE, "RMW_IMPLEMENTATION"):
+        monkeypatch.setenv(name, "")
+        monkeypatch.delenv(name)
+    assert dds_settings() == "Fast DDS, the bench profile"
+    monkeypatch.setenv(SWITCH_VARIABLE, "0")
+    assert "defaults" in dds_settings()
+    monkeypatch.setenv(PROFILE_VARIABLES[1], "/somewhere/mine.xml")
+    assert "the user's profile" in dds_settings()

@@ -107,6 +107,26 @@ def in_process(seconds: float) -> list[dict]:
     return rows
 
 
+def dds_settings() -> str:
+    """Which Fast DDS settings the bench's nodes start with here (``eh_msgs_util.dds_profile``);
+    the bare baselines always run with the middleware's defaults."""
+    from eh_msgs_util.dds_profile import (
+        FAST_DDS_IMPLEMENTATIONS,
+        PROFILE_VARIABLES,
+        SWITCH_VARIABLE,
+    )
+
+    rmw = os.environ.get("RMW_IMPLEMENTATION") or "rmw_fastrtps_cpp"
+    if rmw not in FAST_DDS_IMPLEMENTATIONS:
+        return f"{rmw} (no bench profile)"
+    for name in PROFILE_VARIABLES:
+        if os.environ.get(name):
+            return f"Fast DDS, the user's profile ({name})"
+    if os.environ.get(SWITCH_VARIABLE, "1").strip() == "0":
+        return f"Fast DDS defaults ({SWITCH_VARIABLE}=0)"
+    return "Fast DDS, the bench profile"
+
+
 def _us(block: dict | None, key: str) -> str:
     value = (block or {}).get(key)
     return "—" if value is None else f"{value:.0f} µs"
@@ -139,8 +159,8 @@ def format_table(results: dict) -> str:
     width = max(len(name) for name, _ in rows)
     lines = [f"{name:<{width}}  {figures}" for name, figures in rows]
     lines.append(f"(real time and lockstep: plant, controller and recorder as 3 processes, "
-                 f"{results['seconds']:g} s each; {results['cores']} cores, load average before: "
-                 f"{results['load_average_before']})")
+                 f"{results['seconds']:g} s each, {results.get('dds', 'Fast DDS')}; "
+                 f"{results['cores']} cores, load average before: {results['load_average_before']})")
     return "\n".join(lines)
 
 
@@ -152,6 +172,7 @@ def run_benchmark(seconds: float, scenario: str, json_path: Path | None, progres
         "load_average_before": [round(x, 2) for x in os.getloadavg()],
         "seconds": seconds,
         "scenario": scenario,
+        "dds": dds_settings(),
     }
     progress("[0/5] CPU stalls of a busy loop, 3 s")
     results["cpu_stalls"] = cpu_stalls()
