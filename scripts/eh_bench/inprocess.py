@@ -17,7 +17,7 @@ from eh_controllers.registry import make_law
 from eh_controllers.trajectories import trajectory_from_mapping
 from eh_msgs_util.timebase import TICK_PERIOD_S
 from eh_plant_sim.command_guard import CommandGuard
-from eh_plant_sim.events import EventScheduler
+from eh_plant_sim.events import TIME_TOLERANCE_S, EventScheduler
 from eh_plant_sim.faults import FaultLayer
 from eh_plant_sim.registry import make_plant
 
@@ -72,24 +72,40 @@ def simulate(scenario: Scenario, controller: str, duration_s: float | None = Non
     estimate_names = tuple(law.estimates())
 
     n = round(duration / TICK_PERIOD_S)
-    state = np.empty((n, len(names)))
-    command = np.empty(n)
-    reference = np.empty((n, 4))
-    estimates = np.empty((n, len(estimate_names)))
+    # Rows are gathered in lists and become float64 arrays once, at the end: the same
+    # values as writing each row into a preallocated array, without a numpy call per tick.
+    states: list[list[float]] = []
+    commands: list[float] = []
+    references: list[tuple[float, float, float, float]] = []
+    estimate_rows: list[tuple[float, ...]] = []
+    dt = TICK_PERIOD_S
+    measure, step, apply = plant.measure_values, plant.step, guard.apply
+    evaluate, update = trajectory.evaluate, law.update
+    estimate_values = law.estimate_values if estimate_names else None
+    # the law reads the first signals of the state, in its order: zip stops after the last one
+    prefix = required == names[:len(required)]
+    next_event_s = scheduler.next_time_s()
     for k in range(n):
-        t = k * TICK_PERIOD_S
-        if any(record["action"] == "set" for record in scheduler.due(k, t)):
-            guard.follow(plant.command_limits, plant.safe_command)
-        y = plant.measure()
-        state[k] = y
-        values = y.tolist()  # plain floats: the law's arithmetic is scalar
-        ref = trajectory.evaluate(t)
-        u = law.update(t, {name: values[i] for name, i in pairs}, ref, TICK_PERIOD_S)
-        command[k] = u
-        reference[k] = (ref.xd, ref.xd_dot, ref.xd_ddot, ref.xd_dddot)
-        if estimate_names:
-            estimates[k] = tuple(law.estimates().values())
-        plant.step(guard.apply(u), TICK_PERIOD_S)
+        t = k * dt
+        if t + TIME_TOLERANCE_S >= next_event_s:  # else scheduler.due(k, t) would do nothing
+            if any(record["action"] == "set" for record in scheduler.due(k, t)):
+                guard.follow(plant.command_limits, plant.safe_command)
+            next_event_s = scheduler.next_time_s()
+        values = measure()  # plain floats: the law's arithmetic is scalar
+        states.append(values)
+        ref = evaluate(t)
+        signals = dict(zip(required, values)) if prefix else {name: values[i] for name, i in pairs}
+        u = update(t, signals, ref, dt)
+        commands.append(u)
+        references.append((ref.xd, ref.xd_dot, ref.xd_ddot, ref.xd_dddot))
+        if estimate_values is not None:
+            estimate_rows.append(estimate_values())
+        step(apply(u), dt)
+    state = np.array(states, dtype=np.float64).reshape(n, len(names))
+    command = np.array(commands, dtype=np.float64).reshape(n)
+    reference = np.array(references, dtype=np.float64).reshape(n, 4)
+    estimates = (np.array(estimate_rows, dtype=np.float64).reshape(n, len(estimate_names)) if estimate_names
+                 else np.empty((n, 0)))
     return InProcessRun(
         scenario=scenario.name,
         controller=controller,

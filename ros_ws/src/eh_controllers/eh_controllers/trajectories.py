@@ -53,6 +53,15 @@ class ReferenceSample:
     xd_ddot: float
     xd_dddot: float
 
+    def __init__(self, xd: float, xd_dot: float, xd_ddot: float, xd_dddot: float) -> None:
+        # The dataclass's own frozen __init__ sets each field through object.__setattr__;
+        # writing the instance dict directly is twice as fast (one sample per 1 ms tick).
+        d = self.__dict__
+        d["xd"] = xd
+        d["xd_dot"] = xd_dot
+        d["xd_ddot"] = xd_ddot
+        d["xd_dddot"] = xd_dddot
+
 
 class Trajectory:
     """Base class: ``evaluate(t_s)`` returns the reference at time ``t_s``."""
@@ -130,20 +139,18 @@ class Sine(Trajectory):
         self.frequency_hz = _positive("frequency_hz", frequency_hz)
         self.offset_m = _number("offset_m", offset_m)
         self.phase_rad = _number("phase_rad", phase_rad)
-        self._w = 2.0 * math.pi * self.frequency_hz
+        w = self._w = 2.0 * math.pi * self.frequency_hz
+        a = self.amplitude_m
+        # the constant left factors of the derivatives, evaluated as a * w * c,
+        # -a * w * w * s and -a * w * w * w * c would be (left to right)
+        self._gains = (a * w, -a * w * w, -a * w * w * w)
 
     def evaluate(self, t_s: float) -> ReferenceSample:
-        w = self._w
-        arg = w * t_s + self.phase_rad
+        arg = self._w * t_s + self.phase_rad
         s = math.sin(arg)
         c = math.cos(arg)
-        a = self.amplitude_m
-        return ReferenceSample(
-            self.offset_m + a * s,
-            a * w * c,
-            -a * w * w * s,
-            -a * w * w * w * c,
-        )
+        g1, g2, g3 = self._gains
+        return ReferenceSample(self.offset_m + self.amplitude_m * s, g1 * c, g2 * s, g3 * c)
 
     def to_mapping(self) -> dict[str, Any]:
         return {
@@ -242,19 +249,30 @@ class SCurveSteps(Trajectory):
             parsed.append((_number(f"steps[{i}].time_s", pair[0]), _number(f"steps[{i}].delta_m", pair[1])))
         parsed.sort(key=lambda s: s[0])
         self.steps: tuple[tuple[float, float], ...] = tuple(parsed)
+        # per step the factors _quintic computes on every call: delta / T, delta / T^2, delta / T^3
+        T = self.rise_time_s
+        self._terms = tuple((t0, delta, delta / T, delta / (T * T), delta / (T * T * T)) for t0, delta in parsed)
 
     def evaluate(self, t_s: float) -> ReferenceSample:
+        # the sum of _quintic over the steps that have started, inline
         x = self.initial_m
         v = a = j = 0.0
         rise = self.rise_time_s
-        for t0, delta in self.steps:
+        for t0, delta, gv, ga, gj in self._terms:
             if t_s < t0:
                 break  # sorted: later steps have not started
-            p, dv, da, dj = _quintic(delta, t0, rise, t_s)
-            x += p
-            v += dv
-            a += da
-            j += dj
+            tau = (t_s - t0) / rise
+            if tau > 1.0:
+                # finished: + delta, and exact zeros to the derivatives (left out: all steps rise
+                # in rise_time_s, so the finished ones come first and v, a, j are still +0.0)
+                x += delta
+                continue
+            t2 = tau * tau
+            t3 = t2 * tau
+            x += delta * (10.0 * t3 - 15.0 * t3 * tau + 6.0 * t3 * t2)
+            v += gv * (30.0 * t2 - 60.0 * t3 + 30.0 * t2 * t2)
+            a += ga * (60.0 * tau - 180.0 * t2 + 120.0 * t3)
+            j += gj * (60.0 - 360.0 * tau + 360.0 * t2)
         return ReferenceSample(x, v, a, j)
 
     def to_mapping(self) -> dict[str, Any]:

@@ -386,6 +386,17 @@ class EventScheduler:
         self._times.insert(at, event.time_s)
         return event
 
+    def next_time_s(self) -> float:
+        """When something is due next (a pending event or a fault's end), ``inf`` if nothing is.
+
+        ``due(tick, t_s)`` does nothing while ``t_s + TIME_TOLERANCE_S < next_time_s()``:
+        a loop may skip the call until then (and ask again after each call or ``add``).
+        """
+        at = self._expiries[0][0] if self._expiries else math.inf
+        if self._next < len(self._times) and self._times[self._next] < at:
+            at = self._times[self._next]
+        return at
+
     def due(self, tick: int, t_s: float) -> list[dict[str, Any]]:
         """Apply what is due at this tick (before its state is measured); the records of what changed.
 

@@ -156,6 +156,9 @@ class FaultLayer:
         if isinstance(model, FaultLayer):
             raise TypeError("FaultLayer: the model is already wrapped in a FaultLayer")
         self.model = model
+        values = getattr(model, "measure_values", None)
+        #: the model's readings as a list of floats (measure_values, else measure().tolist())
+        self._model_values = values if values is not None else (lambda: model.measure().tolist())
         self._initial_params = model.params
         self._seed = int(getattr(model.params, "seed", 0) if seed is None else seed)
         self._index = {name: i for i, name in enumerate(model.signal_names)}
@@ -216,7 +219,7 @@ class FaultLayer:
         self._sensor: dict[str, dict[str, Any]] = {k: {} for k in SENSOR_FAULTS}
         self._actuator: dict[str, Any] = {}
         self._rng = np.random.default_rng([self._seed, _FAULT_STREAM])
-        self._last_reading: np.ndarray | None = None
+        self._last_reading: np.ndarray | list[float] | None = None  # measure() or measure_values()
         self._last_command = float(self.model.safe_command)
         self._refresh()
 
@@ -339,6 +342,18 @@ class FaultLayer:
         else:
             self._last_reading = y
         return y
+
+    def measure_values(self) -> list[float]:
+        """:meth:`measure` as a list of plain floats (the same values): the in-process loop's reading.
+
+        Without a sensor fault the model's own ``measure_values`` (when it has one) is
+        passed through, and no array is built.
+        """
+        if not self._sensor_active:
+            y = self._model_values()
+            self._last_reading = y
+            return y
+        return self.measure().tolist()
 
     def step(self, command: float, dt_s: float) -> None:
         """Apply the actuator faults to ``command``, then the model's ``step``."""

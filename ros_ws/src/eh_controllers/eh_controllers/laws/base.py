@@ -88,6 +88,10 @@ class ControlLaw:
     def estimates(self) -> dict[str, float]:
         return {}
 
+    def estimate_values(self) -> tuple[float, ...]:
+        """The values of ``estimates()``, in its order, without building the dict (once per tick)."""
+        return tuple(self.estimates().values())
+
     def estimate_bounds(self) -> dict[str, tuple[float, float]]:
         return {}
 

@@ -394,7 +394,12 @@ class Guan2008AdaptiveSlidingLaw(ControlLaw):
         self._gamma = [g if p.adaptation else 0.0 for g in rates]
         self._adapt = any(g > 0.0 for g in self._gamma)
         self._adapt_saturated = p.adapt_when_saturated
-        self._lam = p.lambda_per_s
+        self._lam = lam = p.lambda_per_s
+        # the left factors of (24), (26): 3 lam, 3 lam^2, lam^3 (lam^2 = lam * lam, lam^3 = lam^2 * lam)
+        self._lam_factors = (3.0 * lam, 3.0 * (lam * lam), lam * lam * lam)
+        # the signed left factors of the update laws (28)-(30)
+        g = self._gamma
+        self._rate_factors = (-g[0], -g[1], -g[2], -g[3], g[4], g[5], g[6], g[7], -g[8], g[9], g[10])
         self._k = p.robust_gain()
         self._floor = p.denominator_floor * (self._nominal["theta6"] + self._nominal["theta7"])
         self._trapezoid = p.integral_rule == "trapezoid"
@@ -432,6 +437,9 @@ class Guan2008AdaptiveSlidingLaw(ControlLaw):
     def estimates(self) -> dict[str, float]:
         return dict(zip(ESTIMATE_NAMES, self._th))
 
+    def estimate_values(self) -> tuple[float, ...]:
+        return tuple(self._th)
+
     def estimate_bounds(self) -> dict[str, tuple[float, float]]:
         return dict(self._bounds)
 
@@ -456,7 +464,6 @@ class Guan2008AdaptiveSlidingLaw(ControlLaw):
         if not (dt_s > 0.0 and math.isfinite(dt_s)):
             raise ValueError(f"{self.name}: dt_s must be finite and > 0, got {dt_s!r}")
         x3 = x3m
-        lam = self._lam
         xd, vd, ad, jd = ref.xd, ref.xd_dot, ref.xd_ddot, ref.xd_dddot
 
         # --- int(e) of eq. (24) up to t_k from the samples e_0..e_k ---------------
@@ -487,10 +494,9 @@ class Guan2008AdaptiveSlidingLaw(ControlLaw):
             zi = integral
 
         # --- sliding surface (24) and a (26) -----------------------------------------
-        lam2 = lam * lam
-        lam3 = lam2 * lam
-        z = (x3 - ad) + 3.0 * lam * (x2 - vd) + 3.0 * lam2 * e + lam3 * zi
-        a = 3.0 * lam * x3 + 3.0 * lam2 * x2 + lam3 * x1 - jd - 3.0 * lam * ad - 3.0 * lam2 * vd - lam3 * xd
+        lam_3, lam2_3, lam3 = self._lam_factors  # 3 lam, 3 lam^2, lam^3
+        z = (x3 - ad) + lam_3 * (x2 - vd) + lam2_3 * e + lam3 * zi
+        a = lam_3 * x3 + lam2_3 * x2 + lam3 * x1 - jd - lam_3 * ad - lam2_3 * vd - lam3 * xd
 
         # --- numerator of (27): u1 + u2 + u3 -------------------------------------------
         th = self._th
@@ -528,23 +534,23 @@ class Guan2008AdaptiveSlidingLaw(ControlLaw):
 
         # --- adaptation (28)-(30), projection (23): Euler step clamped to the box ------
         if self._adapt and (u == u_raw or self._adapt_saturated):
-            g = self._gamma
-            lo = self._lo
-            hi = self._hi
+            g0, g1, g2, g3, g4, g5, g6, g7, g8, g9, g10 = self._rate_factors  # -Gamma1, Gamma2, Gamma3 signs
             zu = z * u
             rates = (
-                -g[0] * z * x1,                 # (28)
-                -g[1] * z * x2,
-                -g[2] * z * x3,
-                -g[3] * z * x1x2,
-                g[4] * z * x1sq * x2,
-                g[5] * zu * r1,                 # (29)
-                g[6] * zu * r2,
-                g[7] * zu * r2 * x1,
-                -g[8] * zu * r1 * x1,
-                g[9] * z * a,                   # (30)
-                g[10] * z * 0.5 * w,
+                g0 * z * x1,                    # (28)
+                g1 * z * x2,
+                g2 * z * x3,
+                g3 * z * x1x2,
+                g4 * z * x1sq * x2,
+                g5 * zu * r1,                   # (29)
+                g6 * zu * r2,
+                g7 * zu * r2 * x1,
+                g8 * zu * r1 * x1,
+                g9 * z * a,                     # (30)
+                g10 * z * 0.5 * w,
             )
+            lo = self._lo
+            hi = self._hi
             for i in range(11):
                 v = th[i] + dt_s * rates[i]
                 th[i] = hi[i] if v > hi[i] else (lo[i] if v < lo[i] else v)

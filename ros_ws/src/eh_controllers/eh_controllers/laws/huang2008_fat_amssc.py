@@ -213,18 +213,17 @@ def fourier_basis(t_s: float, omega_rad_s: float, n_terms: int) -> tuple[list[fl
 
     Harmonics by the angle-addition recurrence from one cos/sin pair (plain floats).
     """
-    c1 = math.cos(omega_rad_s * t_s)
-    s1 = math.sin(omega_rad_s * t_s)
+    wt = omega_rad_s * t_s
+    c1 = math.cos(wt)
+    s1 = math.sin(wt)
     z = [1.0]
     dz = [0.0]
     c, s = 1.0, 0.0
     for j in range(1, (n_terms - 1) // 2 + 1):
         c, s = c * c1 - s * s1, s * c1 + c * s1
         w = j * omega_rad_s
-        z.append(c)
-        z.append(s)
-        dz.append(-w * s)
-        dz.append(w * c)
+        z += (c, s)
+        dz += (-w * s, w * c)
     return z, dz
 
 
@@ -270,6 +269,10 @@ class Huang2008FatAmsscLaw(ControlLaw):
         self.command_limits = (p.command_min_v, p.command_max_v)
         self._n = p.fourier_terms
         self._names = estimate_names(self._n)
+        # per-tick constants: the gains, the update laws' 1/Q and sigma, the valve output
+        self._gains = (p.k1_per_s, p.k2_per_s, p.k3_per_s, p.c_gain)
+        self._update_rates = (1.0 / p.q_f, 1.0 / p.q_g, 1.0 / p.q_3, p.sigma_2, p.sigma_3)
+        self._output = (p.valve_null_voltage_v, p.output_gain_v)
         self.reset()
 
     @classmethod
@@ -292,8 +295,10 @@ class Huang2008FatAmsscLaw(ControlLaw):
         self.last_u = 0.0
 
     def estimates(self) -> dict[str, float]:
-        values = (*self._wf, *self._wg, *self._w3, self._f_hat, self._g_hat, self._x3du_hat)
-        return dict(zip(self._names, values))
+        return dict(zip(self._names, self.estimate_values()))
+
+    def estimate_values(self) -> tuple[float, ...]:
+        return (*self._wf, *self._wg, *self._w3, self._f_hat, self._g_hat, self._x3du_hat)
 
     def estimate_bounds(self) -> dict[str, tuple[float, float]]:
         return {}
@@ -317,17 +322,15 @@ class Huang2008FatAmsscLaw(ControlLaw):
         if not (dt_s > 0.0 and math.isfinite(dt_s)):
             raise ValueError(f"{self.name}: dt_s must be finite and > 0, got {dt_s!r}")
         p = self.params
-        k1, k2, k3, c = p.k1_per_s, p.k2_per_s, p.k3_per_s, p.c_gain
+        k1, k2, k3, c = self._gains
         xd, vd, ad, jd = ref.xd, ref.xd_dot, ref.xd_ddot, ref.xd_dddot
-        n = self._n
-        z, dz = fourier_basis(t_s, p.basis_frequency_rad_s, n)
+        z, dz = fourier_basis(t_s, p.basis_frequency_rad_s, self._n)
         wf, wg, w3 = self._wf, self._wg, self._w3
         f_hat = g_hat = x3du_hat = 0.0
-        for i in range(n):
-            zi = z[i]
-            f_hat += wf[i] * zi
-            g_hat += wg[i] * zi
-            x3du_hat += w3[i] * zi
+        for zi, wfi, wgi, w3i in zip(z, wf, wg, w3):
+            f_hat += wfi * zi
+            g_hat += wgi * zi
+            x3du_hat += w3i * zi
         x3 = self._x3
 
         # --- surfaces, eqs (3)-(5) ------------------------------------------------------
@@ -339,46 +342,43 @@ class Huang2008FatAmsscLaw(ControlLaw):
         s3 = x3 - x3d
 
         # --- update laws (10), (17); F_hat' = wF'^T z + wF^T z' -------------------------------
+        # (the weights' Euler steps are taken here and committed after the command)
         df_hat = 0.0
-        if p.adaptation:
-            qf, qg, q3 = 1.0 / p.q_f, 1.0 / p.q_g, 1.0 / p.q_3
-            sg2, sg3 = p.sigma_2, p.sigma_3
+        adaptation = p.adaptation
+        if adaptation:
+            qf, qg, q3, sg2, sg3 = self._update_rates
             s2x3 = s2 * x3
-            rf = [0.0] * n
-            rg = [0.0] * n
-            r3 = [0.0] * n
-            for i in range(n):
-                zi = z[i]
-                rfi = qf * (zi * s2 - sg2 * wf[i])     # (17)
-                rf[i] = rfi
-                rg[i] = qg * (zi * s2x3 - sg2 * wg[i])  # (17)
-                r3[i] = q3 * (zi * s3 - sg3 * w3[i])    # (10)
-                df_hat += rfi * zi + wf[i] * dz[i]
+            new_wf = []
+            new_wg = []
+            new_w3 = []
+            for zi, dzi, wfi, wgi, w3i in zip(z, dz, wf, wg, w3):
+                rfi = qf * (zi * s2 - sg2 * wfi)                            # (17)
+                new_wf.append(wfi + dt_s * rfi)
+                new_wg.append(wgi + dt_s * (qg * (zi * s2x3 - sg2 * wgi)))  # (17)
+                new_w3.append(w3i + dt_s * (q3 * (zi * s3 - sg3 * w3i)))    # (10)
+                df_hat += rfi * zi + wfi * dzi
         else:
-            for i in range(n):
-                df_hat += wf[i] * dz[i]
+            for dzi, wfi in zip(dz, wf):
+                df_hat += wfi * dzi
 
         # --- control law (6) -----------------------------------------------------------------
         x3dk = (-df_hat + jd + (k1 + k2) * ad - k1 * k2 * (x2 - vd)) / c
         u = x3dk - x3du_hat - k3 * s3
         if not math.isfinite(u):
             raise ValueError(f"{self.name}: the command is not finite (u = {u!r}) for signals {dict(signals)!r}")
-        gain = p.output_gain_v
-        command = p.valve_null_voltage_v + gain * u
+        null, gain = self._output
+        command = null + gain * u
         lo, hi = self.command_limits
         if command > hi:
             command = hi
         elif command < lo:
             command = lo
-        u_applied = (command - p.valve_null_voltage_v) / gain
+        u_applied = (command - null) / gain
 
         # --- commit ---------------------------------------------------------------------------
         self._x3 = x3 + u_applied * dt_s
-        if p.adaptation:
-            for i in range(n):
-                wf[i] += dt_s * rf[i]
-                wg[i] += dt_s * rg[i]
-                w3[i] += dt_s * r3[i]
+        if adaptation:
+            self._wf, self._wg, self._w3 = new_wf, new_wg, new_w3
         self._f_hat = f_hat
         self._g_hat = g_hat
         self._x3du_hat = x3du_hat

@@ -324,6 +324,9 @@ class Wang2022AbsmcDzLaw(ControlLaw):
     def estimates(self) -> dict[str, float]:
         return dict(zip(ESTIMATE_NAMES, self._tau))
 
+    def estimate_values(self) -> tuple[float, ...]:
+        return tuple(self._tau)
+
     def estimate_bounds(self) -> dict[str, tuple[float, float]]:
         return dict(self._bounds)
 

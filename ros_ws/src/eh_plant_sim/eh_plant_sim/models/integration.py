@@ -49,7 +49,12 @@ def substep_count(dt: float, max_substep: float, stiffness: float, factor: float
     """Equal sub-steps so that h <= max_substep and h * stiffness <= factor."""
     n = math.ceil(dt / max_substep - 1e-9)
     m = math.ceil(dt * stiffness / factor - 1e-9) if stiffness > 0.0 else 1
-    return max(1, min(max_count, max(n, m)))
+    # max(1, min(max_count, max(n, m))) without the three calls (once per step of every model)
+    if m > n:
+        n = m
+    if n > max_count:
+        n = max_count
+    return n if n > 1 else 1
 
 
 def rk4_step(f: Callable[[float, Sequence[float]], Sequence[float]], t: float, y: Sequence[float], h: float) -> list[float]:

@@ -93,7 +93,7 @@ from .. import params as _params
 from ..params import param
 from .base import RuntimeParameters
 from .integration import second_order_lag_transition, substep_count
-from .sensors import adc_convert, quantise
+from .sensors import adc_scale, quantise
 
 __all__ = [
     "PneumaticCylinderParams",
@@ -355,6 +355,12 @@ class PneumaticCylinderModel(RuntimeParameters):
         self._L = p.stroke_m
         self._flux = p.effective_area_m2() * p.choked_flux_coefficient()  # Ke, kg/(s Pa)
         self._m_end = self._fill_end_time()
+        self._rod_mass = p.piston_rod_mass_kg
+        self._payload_constants = (p.payload_initial_kg, p.payload_final_kg, p.payload_fill_rate_kg_s,
+                                   p.payload_fill_start_s)
+        #: the step's inline M(t) = m_base + rate * clip(t - t_fill, 0, t_end - t_fill)
+        self._fill_constants = (p.piston_rod_mass_kg + p.payload_initial_kg, p.payload_fill_rate_kg_s,
+                                p.payload_fill_start_s, self._m_end)
         t = (p.laminar_pressure_ratio - p.critical_pressure_ratio) / (1.0 - p.critical_pressure_ratio)
         #: slope |d phi/d r| in the laminar region: the steepest anywhere (bounds the stiffness)
         self._lam_slope = math.sqrt(1.0 - t * t) / (1.0 - p.laminar_pressure_ratio)
@@ -367,7 +373,17 @@ class PneumaticCylinderModel(RuntimeParameters):
         # (dt, alpha) of the velocity low-pass: keyed by dt, depends on velocity_filter_hz
         self._alpha_cache: tuple[float, float] = (0.0, 1.0)
         self._noisy = p.acceleration_noise_std_m_s2 > 0.0 or p.pressure_noise_std_pa > 0.0
-        self._rhs = self._make_rhs()
+        self._underlap = (p.valve_underlap, 1.0 / (1.0 + p.valve_underlap))
+        self._constants = c = self._dynamics_constants()
+        self._load_constants = (c[0], c[1], c[2], c[6], c[7], c[8], c[9], c[10], c[11], c[5])
+        A1, A2 = p.piston_area_1_m2, p.piston_area_2_m2
+        self._stiffness_constants = (
+            A1, A2, p.dead_volume_1_m3, p.dead_volume_2_m3, self._L, 2.0 * p.valve_underlap, 1.0 + p.valve_underlap,
+            self._nrt * self._flux * self._lam_slope, p.polytropic_index, A1**2, A2**2,
+        )
+        # step() and measure(): encoder step, pressure A/D (LSB, top code)
+        self._sensors = (p.position_resolution_m, *adc_scale(p.pressure_full_scale_pa, p.pressure_adc_bits))
+        self._rhs, self._rhs_open = self._make_rhs()
 
     def _fill_end_time(self) -> float:
         p = self.params
@@ -408,69 +424,129 @@ class PneumaticCylinderModel(RuntimeParameters):
         """Normalised spool position the valve settles at for input u (V), unclipped."""
         return (u - self.params.valve_null_voltage_v) / VALVE_HALF_RANGE_V
 
+    def _payload(self, t: float) -> float:
+        """``params.payload_kg(t)`` from the constants of ``_derive``."""
+        m0, m1, rate, t_fill = self._payload_constants
+        if rate <= 0.0 or t <= t_fill:
+            return m0
+        m = m0 + rate * (t - t_fill)
+        return m if m < m1 else m1  # min(m1, m)
+
     def _mass(self, t: float) -> tuple[float, float]:
         """(moving mass M(t), dM/dt) at time t."""
-        p = self.params
-        if p.payload_fill_rate_kg_s <= 0.0 or t < p.payload_fill_start_s or t >= self._m_end:
-            return p.piston_rod_mass_kg + p.payload_kg(t), 0.0
-        return p.piston_rod_mass_kg + p.payload_kg(t), p.payload_fill_rate_kg_s
+        rate = self._payload_constants[2]
+        if rate <= 0.0 or t < self._payload_constants[3] or t >= self._m_end:
+            return self._rod_mass + self._payload(t), 0.0
+        return self._rod_mass + self._payload(t), rate
 
     # --------------------------------------------------------------- dynamics
-    def _make_rhs(self):
-        """Right-hand side of the force balance and the two chamber laws (plain-float closure)."""
+    def _dynamics_constants(self) -> tuple[Any, ...]:
+        """The float constants of the right-hand side (plus the polytropic index n)."""
         p = self.params
         A1, A2 = p.piston_area_1_m2, p.piston_area_2_m2
-        Ar_pa = (A1 - A2) * p.atmospheric_pressure_pa
-        V01, V02, L = p.dead_volume_1_m3, p.dead_volume_2_m3, p.stroke_m
-        Fc, Fs = p.coulomb_friction_n, p.static_friction_n
-        dF = Fs - Fc
-        inv_vs = 1.0 / p.stribeck_velocity_m_s
-        inv_ve = 1.0 / p.friction_smoothing_velocity_m_s
-        bv = p.viscous_friction_n_s_m
-        gsin = STANDARD_GRAVITY_M_S2 * math.sin(p.inclination_rad)
-        Ps, Pa = self._ps, self._pa
         b = p.critical_pressure_ratio
         rl = p.laminar_pressure_ratio
         inv_1b = 1.0 / (1.0 - b)
         tl = (rl - b) * inv_1b
-        phil_slope = math.sqrt(1.0 - tl * tl) / (1.0 - rl)
-        Ke = self._flux
-        d = p.valve_underlap
-        inv_1d = 1.0 / (1.0 + d)
-        nrt = self._nrt
-        n = p.polytropic_index
+        return (
+            A1, A2,
+            (A1 - A2) * p.atmospheric_pressure_pa,                          # Ar_pa
+            p.dead_volume_1_m3, p.dead_volume_2_m3, p.stroke_m,             # V01, V02, L
+            p.coulomb_friction_n,                                           # Fc
+            p.static_friction_n - p.coulomb_friction_n,                     # dF = Fs - Fc
+            1.0 / p.stribeck_velocity_m_s,                                  # inv_vs
+            1.0 / p.friction_smoothing_velocity_m_s,                        # inv_ve
+            p.viscous_friction_n_s_m,                                       # bv
+            STANDARD_GRAVITY_M_S2 * math.sin(p.inclination_rad),            # gsin
+            self._ps, self._pa,                                             # Ps, Pa
+            b, rl, inv_1b,
+            math.sqrt(1.0 - tl * tl) / (1.0 - rl),                          # phil_slope
+            self._nrt * self._flux,                                         # nrt * Ke
+            p.polytropic_index,                                             # n
+        )
+
+    def _make_rhs(self):
+        """Right-hand side of the force balance and the two chamber laws (plain-float closures).
+
+        Returns ``(rhs, rhs_open)``: ``rhs(x, v, p1, p2, s, m, mdot)`` at spool position s,
+        ``rhs_open(x, v, p1, p2, oa, ob, m, mdot)`` with the edge openings of
+        :meth:`_openings` already taken from s (``step`` takes them once per spool
+        position, and its four stages see three).
+        """
+        (A1, A2, Ar_pa, V01, V02, L, Fc, dF, inv_vs, inv_ve, bv, gsin, Ps, Pa, b, rl, inv_1b, phil_slope,
+         nrt_ke, n) = self._constants
         sqrt, exp, tanh = math.sqrt, math.exp, math.tanh
+        openings = self._openings
 
-        def flux(pu, pd):
-            # pu * phi(pd/pu) of the module docstring, pu >= pd > 0 (ISO 6358 / the paper's gamma)
-            r = pd / pu
-            if r <= b:
-                return pu
-            if r <= rl:
-                t = (r - b) * inv_1b
-                return pu * sqrt(1.0 - t * t)
-            return phil_slope * (pu - pd)
-
-        def rhs(x, v, p1, p2, s, m, mdot):
-            # valve edges: openings from the spool position (underlap d)
-            if s > 1.0:
-                s = 1.0
-            elif s < -1.0:
-                s = -1.0
-            oa = (s + d) * inv_1d   # supply -> 1 and 2 -> exhaust
-            ob = (d - s) * inv_1d   # 1 -> exhaust and supply -> 2
+        # Each edge's mass flow is Ke * o * pu * phi(pd/pu) of the module docstring (ISO 6358 /
+        # the paper's gamma), pu the higher of its two pressures (a back-flow if that is the
+        # downstream side), written out per edge: pu phi(pd/pu) = pu (choked, r <= b),
+        # pu sqrt(1 - ((r - b)/(1 - b))^2) (r <= r_lam), phil_slope (pu - pd) (laminar).
+        def rhs_open(x, v, p1, p2, oa, ob, m, mdot):
             m1 = 0.0
             m2 = 0.0
             if oa > 0.0:
-                if oa > 1.0:
-                    oa = 1.0
-                m1 += oa * (flux(Ps, p1) if Ps >= p1 else -flux(p1, Ps))
-                m2 -= oa * (flux(p2, Pa) if p2 >= Pa else -flux(Pa, p2))
+                # supply -> 1
+                forward = Ps >= p1
+                if forward:
+                    pu, pd = Ps, p1
+                else:
+                    pu, pd = p1, Ps
+                r = pd / pu
+                if r <= b:
+                    f = pu
+                elif r <= rl:
+                    t = (r - b) * inv_1b
+                    f = pu * sqrt(1.0 - t * t)
+                else:
+                    f = phil_slope * (pu - pd)
+                m1 += oa * (f if forward else -f)
+                # 2 -> exhaust
+                forward = p2 >= Pa
+                if forward:
+                    pu, pd = p2, Pa
+                else:
+                    pu, pd = Pa, p2
+                r = pd / pu
+                if r <= b:
+                    f = pu
+                elif r <= rl:
+                    t = (r - b) * inv_1b
+                    f = pu * sqrt(1.0 - t * t)
+                else:
+                    f = phil_slope * (pu - pd)
+                m2 -= oa * (f if forward else -f)
             if ob > 0.0:
-                if ob > 1.0:
-                    ob = 1.0
-                m1 -= ob * (flux(p1, Pa) if p1 >= Pa else -flux(Pa, p1))
-                m2 += ob * (flux(Ps, p2) if Ps >= p2 else -flux(p2, Ps))
+                # 1 -> exhaust
+                forward = p1 >= Pa
+                if forward:
+                    pu, pd = p1, Pa
+                else:
+                    pu, pd = Pa, p1
+                r = pd / pu
+                if r <= b:
+                    f = pu
+                elif r <= rl:
+                    t = (r - b) * inv_1b
+                    f = pu * sqrt(1.0 - t * t)
+                else:
+                    f = phil_slope * (pu - pd)
+                m1 -= ob * (f if forward else -f)
+                # supply -> 2
+                forward = Ps >= p2
+                if forward:
+                    pu, pd = Ps, p2
+                else:
+                    pu, pd = p2, Ps
+                r = pd / pu
+                if r <= b:
+                    f = pu
+                elif r <= rl:
+                    t = (r - b) * inv_1b
+                    f = pu * sqrt(1.0 - t * t)
+                else:
+                    f = phil_slope * (pu - pd)
+                m2 += ob * (f if forward else -f)
             # force balance (eq. 1, second line) with friction, payload thrust, gravity
             ff = (Fc + dF * exp(-(v * inv_vs) ** 2)) * tanh(v * inv_ve) + bv * v
             a = (p1 * A1 - p2 * A2 - Ar_pa - ff - mdot * v) / m - gsin
@@ -487,31 +563,52 @@ class PneumaticCylinderModel(RuntimeParameters):
             # chamber laws: dPi/dt = n R T/Vi mdot_i - n Pi/Vi dVi/dt
             V1 = V01 + A1 * xc
             V2 = V02 + A2 * (L - xc)
-            dp1 = (nrt * Ke * m1 - n * p1 * A1 * v) / V1
-            dp2 = (nrt * Ke * m2 + n * p2 * A2 * v) / V2
+            dp1 = (nrt_ke * m1 - n * p1 * A1 * v) / V1
+            dp2 = (nrt_ke * m2 + n * p2 * A2 * v) / V2
             return v, a, dp1, dp2
 
-        return rhs
+        def rhs(x, v, p1, p2, s, m, mdot):
+            oa, ob = openings(s)
+            return rhs_open(x, v, p1, p2, oa, ob, m, mdot)
+
+        return rhs, rhs_open
+
+    def _openings(self, s: float) -> tuple[float, float]:
+        """Openings (o_a, o_b) of the valve edges at spool position s, each <= 1 (an edge with o <= 0 is shut).
+
+        o_a: supply -> 1 and 2 -> exhaust, (s + d)/(1 + d); o_b: 1 -> exhaust and supply -> 2,
+        (d - s)/(1 + d); s saturated at +-1, d the underlap.
+        """
+        d, inv_1d = self._underlap
+        if s > 1.0:
+            s = 1.0
+        elif s < -1.0:
+            s = -1.0
+        oa = (s + d) * inv_1d
+        ob = (d - s) * inv_1d
+        return (1.0 if oa > 1.0 else oa), (1.0 if ob > 1.0 else ob)
 
     def _stiffness(self, x: float, v: float, p1: float, p2: float, m: float, s_abs_max: float,
                    dt: float) -> tuple[float, float]:
         """Upper estimates (1/s) of the fastest local eigenvalues: (pressure/pneumatic-spring modes, friction mode)."""
-        p = self.params
-        xc = min(max(x, 0.0), self._L)
-        V1 = p.dead_volume_1_m3 + p.piston_area_1_m2 * xc
-        V2 = p.dead_volume_2_m3 + p.piston_area_2_m2 * (self._L - xc)
+        A1, A2, V01, V02, L, two_d, one_d, g_lam, n, A1_sq, A2_sq = self._stiffness_constants
+        xc = 0.0 if 0.0 > x else x  # min(max(x, 0.0), L)
+        if L < xc:
+            xc = L
+        V1 = V01 + A1 * xc
+        V2 = V02 + A2 * (L - xc)
         # both edges of a chamber at most fully open together: o_a + o_b <= 1 + 2d/(1+d) < 2
-        open_sum = min(2.0, (min(s_abs_max, 1.0) + 2.0 * p.valve_underlap) / (1.0 + p.valve_underlap) + 1e-12)
-        g = self._nrt * self._flux * self._lam_slope * open_sum
-        lam_p = g / min(V1, V2)
-        n = p.polytropic_index
-        k_pn = n * (p1 * p.piston_area_1_m2**2 / V1 + p2 * p.piston_area_2_m2**2 / V2)
+        open_sum = ((1.0 if 1.0 < s_abs_max else s_abs_max) + two_d) / one_d + 1e-12
+        open_sum = open_sum if open_sum < 2.0 else 2.0
+        g = g_lam * open_sum
+        lam_p = g / (V2 if V2 < V1 else V1)
+        k_pn = n * (p1 * A1_sq / V1 + p2 * A2_sq / V2)
         lam_m = math.sqrt(k_pn / m)
         if abs(v) < self._v_band + abs(self._a_last) * dt:
             lam_f = self._fric_slope / m
         else:
             lam_f = self._fric_slope_out / m
-        return max(lam_p, lam_m), lam_f
+        return (lam_m if lam_m > lam_p else lam_p), lam_f
 
     def _phi(self, h: float) -> tuple[float, ...]:
         phi = self._phi_cache.get(h)
@@ -540,32 +637,41 @@ class PneumaticCylinderModel(RuntimeParameters):
         x, v, p1, p2, s, sd = self._x, self._v, self._p1, self._p2, self._s, self._sd
         t0 = self._t
         m0, _ = self._mass(t0)
-        lam_p, lam_f = self._stiffness(x, v, p1, p2, m0, max(abs(s), abs(st)), dt)
-        n = max(substep_count(dt, self.params.integrator_max_substep_s, lam_p, STIFFNESS_STEP_FACTOR),
-                substep_count(dt, dt, lam_f, FRICTION_STEP_FACTOR))
+        s_abs, st_abs = abs(s), abs(st)
+        lam_p, lam_f = self._stiffness(x, v, p1, p2, m0, st_abs if st_abs > s_abs else s_abs, dt)
+        n = substep_count(dt, self.params.integrator_max_substep_s, lam_p, STIFFNESS_STEP_FACTOR)
+        n_f = substep_count(dt, dt, lam_f, FRICTION_STEP_FACTOR)
+        if n_f > n:
+            n = n_f
         h = dt / n
         h2 = 0.5 * h
         h6 = h / 6.0
         m11, m12, _m21, _m22, e11, e12, e21, e22 = self._phi(h)
-        rhs = self._rhs
+        rhs = self._rhs_open
         # moving mass M(t) = m_base + rate * clip(t - t_fill, 0, t_end - t_fill), inline (3 per sub-step)
-        pp = self.params
-        m_base = pp.piston_rod_mass_kg + pp.payload_initial_kg
-        rate = pp.payload_fill_rate_kg_s
-        t_fill, t_full = pp.payload_fill_start_s, self._m_end
+        m_base, rate, t_fill, t_full = self._fill_constants
         filling = rate > 0.0 and t0 + dt > t_fill and t0 < t_full
         L = self._L
         pmin = self.params.pressure_floor_pa
         pmax = self._ps
         clamps = 0
         a_last = self._a_last
+        # edge openings (_openings, inline) of the sub-step's start; then of its end, for the next one
+        d, inv_1d = self._underlap
+        sc = 1.0 if s > 1.0 else (-1.0 if s < -1.0 else s)
+        oa = (sc + d) * inv_1d
+        ob = (d - sc) * inv_1d
+        if oa > 1.0:
+            oa = 1.0
+        if ob > 1.0:
+            ob = 1.0
         for i in range(n):
             if filling:
                 ta = t0 + i * h
                 tb, tc = ta + h2, ta + h
-                ma = m_base + rate * (min(ta, t_full) - t_fill if ta > t_fill else 0.0)
-                mb = m_base + rate * (min(tb, t_full) - t_fill if tb > t_fill else 0.0)
-                mc = m_base + rate * (min(tc, t_full) - t_fill if tc > t_fill else 0.0)
+                ma = m_base + rate * ((t_full if t_full < ta else ta) - t_fill if ta > t_fill else 0.0)
+                mb = m_base + rate * ((t_full if t_full < tb else tb) - t_fill if tb > t_fill else 0.0)
+                mc = m_base + rate * ((t_full if t_full < tc else tc) - t_fill if tc > t_fill else 0.0)
                 mda = rate if t_fill <= ta < t_full else 0.0
                 mdb = rate if t_fill <= tb < t_full else 0.0
                 mdc = rate if t_fill <= tc < t_full else 0.0
@@ -577,10 +683,24 @@ class PneumaticCylinderModel(RuntimeParameters):
             s_mid = st + m11 * e + m12 * sd
             s_end = st + e11 * e + e12 * sd
             sd_end = e21 * e + e22 * sd
-            k1x, k1v, k1p, k1q = rhs(x, v, p1, p2, s, ma, mda)
-            k2x, k2v, k2p, k2q = rhs(x + h2 * k1x, v + h2 * k1v, p1 + h2 * k1p, p2 + h2 * k1q, s_mid, mb, mdb)
-            k3x, k3v, k3p, k3q = rhs(x + h2 * k2x, v + h2 * k2v, p1 + h2 * k2p, p2 + h2 * k2q, s_mid, mb, mdb)
-            k4x, k4v, k4p, k4q = rhs(x + h * k3x, v + h * k3v, p1 + h * k3p, p2 + h * k3q, s_end, mc, mdc)
+            k1x, k1v, k1p, k1q = rhs(x, v, p1, p2, oa, ob, ma, mda)
+            sc = 1.0 if s_mid > 1.0 else (-1.0 if s_mid < -1.0 else s_mid)
+            oa = (sc + d) * inv_1d
+            ob = (d - sc) * inv_1d
+            if oa > 1.0:
+                oa = 1.0
+            if ob > 1.0:
+                ob = 1.0
+            k2x, k2v, k2p, k2q = rhs(x + h2 * k1x, v + h2 * k1v, p1 + h2 * k1p, p2 + h2 * k1q, oa, ob, mb, mdb)
+            k3x, k3v, k3p, k3q = rhs(x + h2 * k2x, v + h2 * k2v, p1 + h2 * k2p, p2 + h2 * k2q, oa, ob, mb, mdb)
+            sc = 1.0 if s_end > 1.0 else (-1.0 if s_end < -1.0 else s_end)
+            oa = (sc + d) * inv_1d
+            ob = (d - sc) * inv_1d
+            if oa > 1.0:
+                oa = 1.0
+            if ob > 1.0:
+                ob = 1.0
+            k4x, k4v, k4p, k4q = rhs(x + h * k3x, v + h * k3v, p1 + h * k3p, p2 + h * k3q, oa, ob, mc, mdc)
             x += h6 * (k1x + 2.0 * (k2x + k3x) + k4x)
             v += h6 * (k1v + 2.0 * (k2v + k3v) + k4v)
             p1 += h6 * (k1p + 2.0 * (k2p + k3p) + k4p)
@@ -619,7 +739,8 @@ class PneumaticCylinderModel(RuntimeParameters):
         self._t = self._t_base + self._n_run * dt
         self._substeps_last = n
         # encoder: count the new position, velocity from the count difference over the step
-        xq = quantise(x, self.params.position_resolution_m)
+        step = self._sensors[0]
+        xq = math.floor(x / step + 0.5) * step if step > 0.0 else x  # sensors.quantise
         v_raw = (xq - self._xq) / dt
         self._xq = xq
         if self.params.velocity_filter_hz > 0.0:
@@ -631,8 +752,19 @@ class PneumaticCylinderModel(RuntimeParameters):
 
     # ---------------------------------------------------------------- outputs
     def _acceleration(self) -> float:
+        """The rhs's acceleration at the current state (force balance, none outwards at an end stop)."""
+        A1, A2, Ar_pa, Fc, dF, inv_vs, inv_ve, bv, gsin, L = self._load_constants
         m, mdot = self._mass(self._t)
-        return self._rhs(self._x, self._v, self._p1, self._p2, self._s, m, mdot)[1]
+        x, v = self._x, self._v
+        ff = (Fc + dF * math.exp(-(v * inv_vs) ** 2)) * math.tanh(v * inv_ve) + bv * v
+        a = (self._p1 * A1 - self._p2 * A2 - Ar_pa - ff - mdot * v) / m - gsin
+        if x <= 0.0:
+            if a < 0.0:
+                a = 0.0
+        elif x >= L:
+            if a > 0.0:
+                a = 0.0
+        return a
 
     def measure(self) -> np.ndarray:
         """Sensor outputs at time_s, ordered as signal_names.
@@ -645,6 +777,10 @@ class PneumaticCylinderModel(RuntimeParameters):
         (record channels: the paper's rig has no pressure sensors); payload_kg: the true
         payload (the record of the tank's filling).
         """
+        return np.array(self.measure_values(), dtype=np.float64)
+
+    def measure_values(self) -> list[float]:
+        """:meth:`measure` as a list of plain floats (the same values, no array built)."""
         p = self.params
         a = self._acceleration()
         p1, p2 = self._p1, self._p2
@@ -657,11 +793,13 @@ class PneumaticCylinderModel(RuntimeParameters):
             a += p.acceleration_noise_std_m_s2 * z[0]
             p1 += p.pressure_noise_std_pa * z[1]
             p2 += p.pressure_noise_std_pa * z[2]
-        fs, bits = p.pressure_full_scale_pa, p.pressure_adc_bits
-        return np.array(
-            [self._xq, self._v_meas, a, adc_convert(p1, fs, bits), adc_convert(p2, fs, bits), p.payload_kg(self._t)],
-            dtype=np.float64,
-        )
+        _, lsb, top = self._sensors
+        if top:  # sensors.adc_convert, inline
+            code = math.floor(p1 / lsb + 0.5)
+            p1 = (0 if code < 0 else top if code > top else code) * lsb
+            code = math.floor(p2 / lsb + 0.5)
+            p2 = (0 if code < 0 else top if code > top else code) * lsb
+        return [self._xq, self._v_meas, a, p1, p2, self._payload(self._t)]
 
     def chamber_volumes_m3(self) -> tuple[float, float]:
         """(V1, V2) at the current position."""

@@ -73,7 +73,7 @@ from .. import params as _params
 from ..params import param
 from .base import RuntimeParameters
 from .integration import substep_count
-from .sensors import adc_convert, quantise
+from .sensors import adc_scale
 
 __all__ = ["PumpCylinderParams", "PumpCylinderModel", "dead_zone_rpm", "benchmark", "RPM_TO_RAD_S"]
 
@@ -293,6 +293,14 @@ class PumpCylinderModel(RuntimeParameters):
         self._lam_valves = p.bulk_modulus_pa * (
             p.internal_leakage_m3_s_pa + p.external_leakage_m3_s_pa + p.check_valve_conductance_m3_s_pa + self._g_relief
         )
+        self._setpoint_constants = (p.deadzone_right_break_mv, p.deadzone_left_break_mv, p.deadzone_right_slope_rpm_mv,
+                                    p.deadzone_left_slope_rpm_mv, p.motor_max_speed_rpm)
+        self._constants = self._dynamics_constants()
+        # measure(): position quantisation step, pressure A/D (LSB, top code)
+        self._sensors = (p.position_resolution_m, *adc_scale(p.pressure_full_scale_pa, p.pressure_adc_bits))
+        A = p.piston_area_m2
+        self._stiffness_constants = (A, p.chamber_volume_a_m3, p.chamber_volume_b_m3, p.bulk_modulus_pa * A * A,
+                                     p.spring_stiffness_n_m, p.mass_kg, self._lam_valves, self._xmax)
         self._rhs = self._make_rhs()
 
     # ------------------------------------------------------------------ state
@@ -332,35 +340,50 @@ class PumpCylinderModel(RuntimeParameters):
 
     def speed_setpoint_rad_s(self, command_v: float) -> float:
         """Dead-zone (39) and set-point saturation: motor speed set-point for a command in volts."""
-        p = self.params
-        n = dead_zone_rpm(1000.0 * command_v, p.deadzone_right_break_mv, p.deadzone_left_break_mv,
-                          p.deadzone_right_slope_rpm_mv, p.deadzone_left_slope_rpm_mv)
-        nmax = p.motor_max_speed_rpm
+        br, bl, mr, ml, nmax = self._setpoint_constants
+        n = dead_zone_rpm(1000.0 * command_v, br, bl, mr, ml)
         n = nmax if n > nmax else (-nmax if n < -nmax else n)
         return n * RPM_TO_RAD_S
 
     # --------------------------------------------------------------- dynamics
-    def _make_rhs(self):
-        """Right-hand side of eqs (2)-(5) + valves as a closure over float constants."""
+    def _dynamics_constants(self) -> tuple[float, ...]:
+        """The float constants of the right-hand side, shared by ``_make_rhs`` and ``step``."""
         p = self.params
         A = p.piston_area_m2
-        inv_m = 1.0 / p.mass_kg
-        K = p.spring_stiffness_n_m
-        d = p.load_force_n
-        Bc = p.viscous_damping_n_s_m
-        be = p.bulk_modulus_pa
-        Va0, Vb0 = p.chamber_volume_a_m3, p.chamber_volume_b_m3
-        Dp = p.pump_displacement_m3_rad
-        Ci, Ce = p.internal_leakage_m3_s_pa, p.external_leakage_m3_s_pa
-        pacc = p.accumulator_pressure_pa
-        p_mk = pacc - p.check_valve_cracking_pa
-        Gm = p.check_valve_conductance_m3_s_pa
-        p_rv = p.relief_pressure_pa - p.relief_override_pa
-        Gr = self._g_relief
         dl = p.valve_smoothing_pa
-        half_dl = 0.5 * dl
-        inv_2dl = 0.5 / dl
-        xmax = self._xmax
+        pacc = p.accumulator_pressure_pa
+        return (
+            A,
+            1.0 / p.mass_kg,                                    # inv_m
+            p.spring_stiffness_n_m,                             # K
+            p.load_force_n,                                     # d
+            p.viscous_damping_n_s_m,                            # Bc
+            p.bulk_modulus_pa,                                  # be
+            p.chamber_volume_a_m3,                              # Va0
+            p.chamber_volume_b_m3,                              # Vb0
+            p.pump_displacement_m3_rad,                         # Dp
+            p.internal_leakage_m3_s_pa,                         # Ci
+            p.external_leakage_m3_s_pa,                         # Ce
+            pacc,
+            pacc - p.check_valve_cracking_pa,                   # p_mk: make-up valves crack below it
+            p.check_valve_conductance_m3_s_pa,                  # Gm
+            p.relief_pressure_pa - p.relief_override_pa,        # p_rv: relief valves crack above it
+            self._g_relief,                                     # Gr
+            dl,
+            0.5 * dl,                                           # half_dl
+            0.5 / dl,                                           # inv_2dl
+            self._xmax,
+        )
+
+    def _make_rhs(self):
+        """Right-hand side of eqs (2)-(5) + valves as a closure over float constants.
+
+        ``step`` evaluates the same expressions inline at its four RK4 stages (a call per
+        stage would cost about a fifth of the step); keep the two in agreement
+        (tests/test_inlined_dynamics.py checks them against each other bit for bit).
+        """
+        (A, inv_m, K, d, Bc, be, Va0, Vb0, Dp, Ci, Ce, pacc, p_mk, Gm, p_rv, Gr, dl, half_dl, inv_2dl,
+         xmax) = self._constants
 
         def rhs(x, v, pa, pb, w):
             # eq. (5): load; inelastic end stop: no outward acceleration in contact
@@ -395,14 +418,19 @@ class PumpCylinderModel(RuntimeParameters):
         return rhs
 
     def _stiffness(self, x: float) -> float:
-        """Largest local eigenvalue magnitude estimate (1/s) for the sub-step choice."""
-        p = self.params
-        A = p.piston_area_m2
-        xc = min(max(x, -self._xmax), self._xmax)
-        va = p.chamber_volume_a_m3 + A * xc
-        vb = p.chamber_volume_b_m3 - A * xc
-        wh = math.sqrt((p.bulk_modulus_pa * A * A * (1.0 / va + 1.0 / vb) + p.spring_stiffness_n_m) / p.mass_kg)
-        return max(wh, self._lam_valves / min(va, vb))
+        """Largest local eigenvalue magnitude estimate (1/s) for the sub-step choice.
+
+        wh = sqrt((be A^2 (1/V_A + 1/V_B) + K)/m) and the valves' be (C_i + C_e + G_m + G_r)/min(V_A, V_B).
+        """
+        A, Va0, Vb0, be_a2, K, m, lam_valves, xmax = self._stiffness_constants
+        xc = -xmax if -xmax > x else x  # min(max(x, -xmax), xmax)
+        if xmax < xc:
+            xc = xmax
+        va = Va0 + A * xc
+        vb = Vb0 - A * xc
+        wh = math.sqrt((be_a2 * (1.0 / va + 1.0 / vb) + K) / m)
+        lam = lam_valves / (vb if vb < va else va)
+        return lam if lam > wh else wh
 
     def _decay(self, h: float) -> tuple[float, float]:
         """(exp(-h/2/T_m), exp(-h/T_m)): exact motor-lag factors at the RK4 stage times."""
@@ -433,21 +461,172 @@ class PumpCylinderModel(RuntimeParameters):
         h = dt / n
         h2 = 0.5 * h
         h6 = h / 6.0
-        f_half, f_full = self._decay(h)
-        rhs = self._rhs
-        xmax = self._xmax
+        f_half, f_full = self._decay_cache.get(h) or self._decay(h)
+        (A, inv_m, K, d, Bc, be, Va0, Vb0, Dp, Ci, Ce, pacc, p_mk, Gm, p_rv, Gr, dl, half_dl, inv_2dl,
+         xmax) = self._constants
+        nxmax = -xmax
         pmin = self.params.cavitation_pressure_pa
         pmax = self.params.relief_pressure_pa
+        qw = Dp * w
         for _ in range(n):
             # motor speed, exact: at t, t + h/2, t + h
             e = w - ws
             w_mid = ws + f_half * e
             w_end = ws + f_full * e
-            k1x, k1v, k1a, k1b = rhs(x, v, pa, pb, w)
-            k2x, k2v, k2a, k2b = rhs(x + h2 * k1x, v + h2 * k1v, pa + h2 * k1a, pb + h2 * k1b, w_mid)
-            k3x, k3v, k3a, k3b = rhs(x + h2 * k2x, v + h2 * k2v, pa + h2 * k2a, pb + h2 * k2b, w_mid)
-            k4x, k4v, k4a, k4b = rhs(x + h * k3x, v + h * k3v, pa + h * k3a, pb + h * k3b, w_end)
-            x += h6 * (k1x + 2.0 * (k2x + k3x) + k4x)
+            # Classical RK4 on (x, v, pA, pB). Each stage is _make_rhs's rhs written out,
+            # the same operations in the same order (shared subterms computed once):
+            # load eq. (5) with the inelastic end stop, make-up and relief valves (C1
+            # ramps of width dl, closed for p_mk <= p <= p_rv), eqs (2)-(3).
+            # -- stage 1 at (x, v, pa, pb, w); its velocity k1x is v
+            dab = pa - pb
+            k1v = (A * dab - Bc * v - K * x - d) * inv_m
+            if x >= xmax:
+                if k1v > 0.0:
+                    k1v = 0.0
+                xc = xmax
+            elif x <= nxmax:
+                if k1v < 0.0:
+                    k1v = 0.0
+                xc = nxmax
+            else:
+                xc = x
+            if pa >= p_mk:
+                qa = 0.0
+            else:
+                y = p_mk - pa
+                qa = Gm * (y * y * inv_2dl) if y < dl else Gm * (y - half_dl)
+            if pa > p_rv:
+                y = pa - p_rv
+                qa -= Gr * (y * y * inv_2dl) if y < dl else Gr * (y - half_dl)
+            if pb >= p_mk:
+                qb = 0.0
+            else:
+                y = p_mk - pb
+                qb = Gm * (y * y * inv_2dl) if y < dl else Gm * (y - half_dl)
+            if pb > p_rv:
+                y = pb - p_rv
+                qb -= Gr * (y * y * inv_2dl) if y < dl else Gr * (y - half_dl)
+            qp = qw - A * v - Ci * dab
+            axc = A * xc
+            k1a = be / (Va0 + axc) * (qp - Ce * (pa - pacc) + qa)
+            k1b = be / (Vb0 - axc) * (-qp - Ce * (pb - pacc) + qb)
+            # -- stage 2 at t + h/2 (state + h/2 k1, w_mid); its velocity k2x is vs
+            xs = x + h2 * v
+            vs = v + h2 * k1v
+            pas = pa + h2 * k1a
+            pbs = pb + h2 * k1b
+            dab = pas - pbs
+            k2v = (A * dab - Bc * vs - K * xs - d) * inv_m
+            if xs >= xmax:
+                if k2v > 0.0:
+                    k2v = 0.0
+                xc = xmax
+            elif xs <= nxmax:
+                if k2v < 0.0:
+                    k2v = 0.0
+                xc = nxmax
+            else:
+                xc = xs
+            if pas >= p_mk:
+                qa = 0.0
+            else:
+                y = p_mk - pas
+                qa = Gm * (y * y * inv_2dl) if y < dl else Gm * (y - half_dl)
+            if pas > p_rv:
+                y = pas - p_rv
+                qa -= Gr * (y * y * inv_2dl) if y < dl else Gr * (y - half_dl)
+            if pbs >= p_mk:
+                qb = 0.0
+            else:
+                y = p_mk - pbs
+                qb = Gm * (y * y * inv_2dl) if y < dl else Gm * (y - half_dl)
+            if pbs > p_rv:
+                y = pbs - p_rv
+                qb -= Gr * (y * y * inv_2dl) if y < dl else Gr * (y - half_dl)
+            qw_mid = Dp * w_mid
+            qp = qw_mid - A * vs - Ci * dab
+            axc = A * xc
+            k2x = vs
+            k2a = be / (Va0 + axc) * (qp - Ce * (pas - pacc) + qa)
+            k2b = be / (Vb0 - axc) * (-qp - Ce * (pbs - pacc) + qb)
+            # -- stage 3 at t + h/2 (state + h/2 k2, w_mid)
+            xs = x + h2 * k2x
+            vs = v + h2 * k2v
+            pas = pa + h2 * k2a
+            pbs = pb + h2 * k2b
+            dab = pas - pbs
+            k3v = (A * dab - Bc * vs - K * xs - d) * inv_m
+            if xs >= xmax:
+                if k3v > 0.0:
+                    k3v = 0.0
+                xc = xmax
+            elif xs <= nxmax:
+                if k3v < 0.0:
+                    k3v = 0.0
+                xc = nxmax
+            else:
+                xc = xs
+            if pas >= p_mk:
+                qa = 0.0
+            else:
+                y = p_mk - pas
+                qa = Gm * (y * y * inv_2dl) if y < dl else Gm * (y - half_dl)
+            if pas > p_rv:
+                y = pas - p_rv
+                qa -= Gr * (y * y * inv_2dl) if y < dl else Gr * (y - half_dl)
+            if pbs >= p_mk:
+                qb = 0.0
+            else:
+                y = p_mk - pbs
+                qb = Gm * (y * y * inv_2dl) if y < dl else Gm * (y - half_dl)
+            if pbs > p_rv:
+                y = pbs - p_rv
+                qb -= Gr * (y * y * inv_2dl) if y < dl else Gr * (y - half_dl)
+            qp = qw_mid - A * vs - Ci * dab
+            axc = A * xc
+            k3x = vs
+            k3a = be / (Va0 + axc) * (qp - Ce * (pas - pacc) + qa)
+            k3b = be / (Vb0 - axc) * (-qp - Ce * (pbs - pacc) + qb)
+            # -- stage 4 at t + h (state + h k3, w_end)
+            xs = x + h * k3x
+            vs = v + h * k3v
+            pas = pa + h * k3a
+            pbs = pb + h * k3b
+            dab = pas - pbs
+            k4v = (A * dab - Bc * vs - K * xs - d) * inv_m
+            if xs >= xmax:
+                if k4v > 0.0:
+                    k4v = 0.0
+                xc = xmax
+            elif xs <= nxmax:
+                if k4v < 0.0:
+                    k4v = 0.0
+                xc = nxmax
+            else:
+                xc = xs
+            if pas >= p_mk:
+                qa = 0.0
+            else:
+                y = p_mk - pas
+                qa = Gm * (y * y * inv_2dl) if y < dl else Gm * (y - half_dl)
+            if pas > p_rv:
+                y = pas - p_rv
+                qa -= Gr * (y * y * inv_2dl) if y < dl else Gr * (y - half_dl)
+            if pbs >= p_mk:
+                qb = 0.0
+            else:
+                y = p_mk - pbs
+                qb = Gm * (y * y * inv_2dl) if y < dl else Gm * (y - half_dl)
+            if pbs > p_rv:
+                y = pbs - p_rv
+                qb -= Gr * (y * y * inv_2dl) if y < dl else Gr * (y - half_dl)
+            qw = Dp * w_end  # also the pump flow of the next sub-step's stage 1
+            qp = qw - A * vs - Ci * dab
+            axc = A * xc
+            k4a = be / (Va0 + axc) * (qp - Ce * (pas - pacc) + qa)
+            k4b = be / (Vb0 - axc) * (-qp - Ce * (pbs - pacc) + qb)
+            # -- RK4 update
+            x += h6 * (v + 2.0 * (k2x + k3x) + vs)
             v += h6 * (k1v + 2.0 * (k2v + k3v) + k4v)
             pa += h6 * (k1a + 2.0 * (k2a + k3a) + k4a)
             pb += h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
@@ -457,8 +636,8 @@ class PumpCylinderModel(RuntimeParameters):
                 x = xmax
                 if v > 0.0:
                     v = 0.0
-            elif x < -xmax:
-                x = -xmax
+            elif x < nxmax:
+                x = nxmax
                 if v < 0.0:
                     v = 0.0
             # ideal limits beyond the valves' rating
@@ -481,7 +660,18 @@ class PumpCylinderModel(RuntimeParameters):
 
     # ---------------------------------------------------------------- outputs
     def _acceleration(self) -> float:
-        return self._rhs(self._x, self._v, self._pa, self._pb, self._w)[1]
+        """The rhs's acceleration at the current state: load eq. (5), none outwards at an end stop."""
+        A, inv_m, K, d, Bc = self._constants[:5]
+        x = self._x
+        a = (A * (self._pa - self._pb) - Bc * self._v - K * x - d) * inv_m
+        xmax = self._xmax
+        if x >= xmax:
+            if a > 0.0:
+                a = 0.0
+        elif x <= -xmax:
+            if a < 0.0:
+                a = 0.0
+        return a
 
     def measure(self) -> np.ndarray:
         """Sensor outputs at time_s, ordered as signal_names (noise + quantisation).
@@ -492,20 +682,34 @@ class PumpCylinderModel(RuntimeParameters):
         for the outputs of a state observer (the paper's rig measures position only).
         Each call draws new noise.
         """
-        p = self.params
-        vals = [self._x, self._v, self._acceleration(), self._pa, self._pb, self._w]
+        return np.array(self.measure_values(), dtype=np.float64)
+
+    def measure_values(self) -> list[float]:
+        """:meth:`measure` as a list of plain floats (the same values, no array built)."""
+        x, v, a, pa, pb, w = self._x, self._v, self._acceleration(), self._pa, self._pb, self._w
         if self._noisy:
             if self._noise_pos >= len(self._noise_buf):  # draw in blocks: cheaper per call
                 self._noise_buf = self._rng.standard_normal((_NOISE_BLOCK, 6)).tolist()
                 self._noise_pos = 0
             z = self._noise_buf[self._noise_pos]
             self._noise_pos += 1
-            vals = [val + s * zi for val, s, zi in zip(vals, self._stds, z)]
-        vals[0] = quantise(vals[0], p.position_resolution_m)
-        fs, bits = p.pressure_full_scale_pa, p.pressure_adc_bits
-        vals[3] = adc_convert(vals[3], fs, bits)
-        vals[4] = adc_convert(vals[4], fs, bits)
-        return np.array(vals, dtype=np.float64)
+            s = self._stds
+            x += s[0] * z[0]
+            v += s[1] * z[1]
+            a += s[2] * z[2]
+            pa += s[3] * z[3]
+            pb += s[4] * z[4]
+            w += s[5] * z[5]
+        # sensors.quantise and sensors.adc_convert, inline
+        step, lsb, top = self._sensors
+        if step > 0.0:
+            x = math.floor(x / step + 0.5) * step
+        if top:
+            code = math.floor(pa / lsb + 0.5)
+            pa = (0 if code < 0 else top if code > top else code) * lsb
+            code = math.floor(pb / lsb + 0.5)
+            pb = (0 if code < 0 else top if code > top else code) * lsb
+        return [x, v, a, pa, pb, w]
 
     def valve_flows_m3_s(self) -> dict[str, float]:
         """Make-up (into the chamber) and relief (out of it) flows at the current state."""

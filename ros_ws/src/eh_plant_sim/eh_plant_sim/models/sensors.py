@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["quantise", "adc_step", "adc_convert"]
+__all__ = ["quantise", "adc_step", "adc_scale", "adc_convert"]
 
 
 def quantise(value: float, step: float) -> float:
@@ -24,6 +24,17 @@ def adc_step(full_scale: float, bits: int) -> float:
     return full_scale / (1 << bits) if bits > 0 else 0.0
 
 
+def adc_scale(full_scale: float, bits: int) -> tuple[float, int]:
+    """(LSB, top code) of :func:`adc_convert`'s converter; (0.0, 0) for the ideal one (``bits <= 0``).
+
+    A model that converts every tick keeps these and writes the conversion inline:
+    ``code = floor(value / lsb + 0.5)`` clipped to [0, top], times ``lsb``.
+    """
+    if bits <= 0:
+        return 0.0, 0
+    return full_scale / (1 << bits), (1 << bits) - 1
+
+
 def adc_convert(value: float, full_scale: float, bits: int) -> float:
     """Unipolar A/D conversion: code = round(value / LSB) clipped to [0, 2**bits - 1].
 
@@ -33,9 +44,8 @@ def adc_convert(value: float, full_scale: float, bits: int) -> float:
     """
     if bits <= 0:
         return value
-    lsb = full_scale / (1 << bits)
+    lsb, top = adc_scale(full_scale, bits)
     code = math.floor(value / lsb + 0.5)
-    top = (1 << bits) - 1
     if code < 0:
         code = 0
     elif code > top:

@@ -62,7 +62,7 @@ from .. import params as _params
 from ..params import param
 from .base import RuntimeParameters
 from .integration import second_order_lag_transition, substep_count
-from .sensors import adc_convert, quantise
+from .sensors import adc_scale
 
 __all__ = ["ValveCylinderParams", "ValveCylinderModel", "benchmark"]
 
@@ -232,13 +232,24 @@ class ValveCylinderModel(RuntimeParameters):
         self._pl2 = p.orifice_laminar_pressure_pa**2
         self._phi_cache: dict[float, tuple[float, ...]] = {}
         # Constant part of the stiffness estimate: friction slope (F_c/v_c + b)/m.
-        self._lam_fric = (p.coulomb_friction_n / p.coulomb_velocity_scale_m_s + p.viscous_friction_n_s_m) / p.mass_kg
+        lam_fric = (p.coulomb_friction_n / p.coulomb_velocity_scale_m_s + p.viscous_friction_n_s_m) / p.mass_kg
         self._stds = (
             p.position_noise_std_m, p.velocity_noise_std_m_s, p.acceleration_noise_std_m_s2,
             p.pressure_noise_std_pa, p.pressure_noise_std_pa, p.pressure_noise_std_pa, p.pressure_noise_std_pa,
         )
         self._v_band = FRICTION_BAND_WIDTH * p.coulomb_velocity_scale_m_s if p.coulomb_friction_n > 0.0 else -1.0
         self._noisy = any(s > 0.0 for s in self._stds)
+        self._constants = self._dynamics_constants()
+        A = p.piston_area_m2
+        be = p.bulk_modulus_pa
+        self._stiffness_constants = (
+            A, p.volume_1_m3, p.volume_2_m3, be, be * A * A, p.mass_kg, self._pl2, p.supply_pressure_pa,
+            p.return_pressure_pa, p.valve_spool_limit_v, p.leakage_coefficient_m3_s_pa,
+            p.valve_gain_1_m3_s_v_sqrtpa, p.valve_gain_2_m3_s_v_sqrtpa, lam_fric, self._xmax,
+        )
+        # measure(): position quantisation step, pressure A/D (LSB, top code), Ps, Pr
+        self._sensors = (p.position_resolution_m, *adc_scale(p.pressure_full_scale_pa, p.pressure_adc_bits),
+                         p.supply_pressure_pa, p.return_pressure_pa)
         self._rhs = self._make_rhs()
 
     # ------------------------------------------------------------------ state
@@ -271,27 +282,38 @@ class ValveCylinderModel(RuntimeParameters):
         return self._t
 
     # --------------------------------------------------------------- dynamics
-    def _make_rhs(self):
-        """Build the right-hand side of eqs (1),(2),(5) as a closure over float constants."""
+    def _dynamics_constants(self) -> tuple[float, ...]:
+        """The float constants of the right-hand side, shared by ``_make_rhs`` and ``step``."""
         p = self.params
-        A = p.piston_area_m2
-        inv_m = 1.0 / p.mass_kg
-        K = p.spring_stiffness_n_m
-        Fl = p.external_force_n
-        Fc = p.coulomb_friction_n
-        inv_vc = 1.0 / p.coulomb_velocity_scale_m_s
-        b = p.viscous_friction_n_s_m
-        be = p.bulk_modulus_pa
-        Ct = p.leakage_coefficient_m3_s_pa
-        g1 = p.valve_gain_1_m3_s_v_sqrtpa
-        g2 = p.valve_gain_2_m3_s_v_sqrtpa
-        V1 = p.volume_1_m3
-        V2 = p.volume_2_m3
-        Ps = p.supply_pressure_pa
-        Pr = p.return_pressure_pa
-        pl2 = self._pl2
-        xmax = self._xmax
-        xsl = p.valve_spool_limit_v
+        return (
+            p.piston_area_m2,                       # A
+            1.0 / p.mass_kg,                        # inv_m
+            p.spring_stiffness_n_m,                 # K
+            p.external_force_n,                     # Fl
+            p.coulomb_friction_n,                   # Fc
+            1.0 / p.coulomb_velocity_scale_m_s,     # inv_vc
+            p.viscous_friction_n_s_m,               # b
+            p.bulk_modulus_pa,                      # be
+            p.leakage_coefficient_m3_s_pa,          # Ct
+            p.valve_gain_1_m3_s_v_sqrtpa,           # g1
+            p.valve_gain_2_m3_s_v_sqrtpa,           # g2
+            p.volume_1_m3,                          # V1
+            p.volume_2_m3,                          # V2
+            p.supply_pressure_pa,                   # Ps
+            p.return_pressure_pa,                   # Pr
+            self._pl2,                              # pl2
+            self._xmax,                             # xmax
+            p.valve_spool_limit_v,                  # xsl
+        )
+
+    def _make_rhs(self):
+        """Build the right-hand side of eqs (1),(2),(5) as a closure over float constants.
+
+        ``step`` evaluates the same expressions inline at its four RK4 stages (a call per
+        stage costs a fifth of the step); keep the two in agreement
+        (tests/test_inlined_dynamics.py checks them against each other bit for bit).
+        """
+        A, inv_m, K, Fl, Fc, inv_vc, b, be, Ct, g1, g2, V1, V2, Ps, Pr, pl2, xmax, xsl = self._constants
         sqrt = math.sqrt
         tanh = math.tanh
 
@@ -331,24 +353,37 @@ class ValveCylinderModel(RuntimeParameters):
         return rhs
 
     def _stiffness(self, x: float, p1: float, p2: float, xs_abs: float) -> float:
-        """Estimate of the fastest local eigenvalue magnitude (1/s) for the sub-step choice."""
-        p = self.params
-        A = p.piston_area_m2
-        xc = min(max(x, -self._xmax), self._xmax)
-        V1x = p.volume_1_m3 + A * xc
-        V2x = p.volume_2_m3 - A * xc
-        be = p.bulk_modulus_pa
-        lam_h = math.sqrt(be * A * A * (1.0 / V1x + 1.0 / V2x) / p.mass_kg)
+        """Estimate of the fastest local eigenvalue magnitude (1/s) for the sub-step choice.
+
+        max of the hydraulic natural frequency sqrt(be A^2 (1/V1 + 1/V2)/m), the pressure
+        flow-gain rates be/Vi (g_i |xs| f_i + Ct) and the friction slope.
+        """
+        A, V1, V2, be, be_a2, m, pl2, Ps, Pr, xsl, Ct, g1, g2, lam, xmax = self._stiffness_constants
+        sqrt = math.sqrt
+        xc = -xmax if -xmax > x else x  # min(max(x, -xmax), xmax)
+        if xmax < xc:
+            xc = xmax
+        V1x = V1 + A * xc
+        V2x = V2 - A * xc
+        lam_h = sqrt(be_a2 * (1.0 / V1x + 1.0 / V2x) / m)
         # d(sq)/dd <= 1/sqrt(sqrt(d^2 + pl^2)); worst orifice of either spool direction
-        pl2 = self._pl2
-        Ps, Pr = p.supply_pressure_pa, p.return_pressure_pa
-        f1 = max(1.0 / math.sqrt(math.sqrt((Ps - p1) ** 2 + pl2)), 1.0 / math.sqrt(math.sqrt((p1 - Pr) ** 2 + pl2)))
-        f2 = max(1.0 / math.sqrt(math.sqrt((Ps - p2) ** 2 + pl2)), 1.0 / math.sqrt(math.sqrt((p2 - Pr) ** 2 + pl2)))
-        xe = min(xs_abs, p.valve_spool_limit_v)
-        Ct = p.leakage_coefficient_m3_s_pa
-        lam_p1 = be / V1x * (p.valve_gain_1_m3_s_v_sqrtpa * xe * f1 + Ct)
-        lam_p2 = be / V2x * (p.valve_gain_2_m3_s_v_sqrtpa * xe * f2 + Ct)
-        return max(lam_h, lam_p1, lam_p2, self._lam_fric)
+        f1 = 1.0 / sqrt(sqrt((Ps - p1) ** 2 + pl2))
+        f = 1.0 / sqrt(sqrt((p1 - Pr) ** 2 + pl2))
+        if f > f1:
+            f1 = f
+        f2 = 1.0 / sqrt(sqrt((Ps - p2) ** 2 + pl2))
+        f = 1.0 / sqrt(sqrt((p2 - Pr) ** 2 + pl2))
+        if f > f2:
+            f2 = f
+        xe = xsl if xsl < xs_abs else xs_abs
+        lam_p1 = be / V1x * (g1 * xe * f1 + Ct)
+        lam_p2 = be / V2x * (g2 * xe * f2 + Ct)
+        # max(lam_h, lam_p1, lam_p2, lam_fric), as the builtin compares them
+        if lam_p1 > lam_h:
+            lam_h = lam_p1
+        if lam_p2 > lam_h:
+            lam_h = lam_p2
+        return lam if lam > lam_h else lam_h
 
     def _phi(self, h: float) -> tuple[float, ...]:
         phi = self._phi_cache.get(h)
@@ -379,27 +414,167 @@ class ValveCylinderModel(RuntimeParameters):
             # velocity in or reaching the tanh band of the Coulomb term within this step:
             # the friction force changes by 2*F_c over a few v_c; resolve it finer
             h_max *= FRICTION_BAND_SUBSTEP_RATIO
-        n = substep_count(dt, h_max, self._stiffness(x, p1, p2, max(abs(xs), abs(u))), STIFFNESS_STEP_FACTOR)
+        xs_abs = abs(xs)
+        u_abs = abs(u)
+        n = substep_count(dt, h_max, self._stiffness(x, p1, p2, u_abs if u_abs > xs_abs else xs_abs),
+                          STIFFNESS_STEP_FACTOR)
         h = dt / n
         h2 = 0.5 * h
         h6 = h / 6.0
         m11, m12, _m21, _m22, e11, e12, e21, e22 = self._phi(h)
-        rhs = self._rhs
-        xmax = self._xmax
+        A, inv_m, K, Fl, Fc, inv_vc, b, be, Ct, g1, g2, V1, V2, Ps, Pr, pl2, xmax, xsl = self._constants
+        nxmax = -xmax
+        nxsl = -xsl
+        sqrt = math.sqrt
+        tanh = math.tanh
         pmin = self.params.cavitation_pressure_pa
         pmax = self.params.supply_pressure_pa
+        # orifice terms of the spool position at the sub-step's start: opening saturated at
+        # the travel stop, its sign s(xs) and g_i * xs of eq. (5)
+        xe = xsl if xs > xsl else (nxsl if xs < nxsl else xs)
+        positive = xe >= 0.0
+        gx1 = g1 * xe
+        gx2 = g2 * xe
         for _ in range(n):
             # spool, exact: at t, t + h/2, t + h
             e = xs - u
             xs_mid = u + m11 * e + m12 * vs
             xs_end = u + e11 * e + e12 * vs
             vs_end = e21 * e + e22 * vs
-            # classical RK4 on (x, v, P1, P2)
-            k1x, k1v, k1p, k1q = rhs(x, v, p1, p2, xs)
-            k2x, k2v, k2p, k2q = rhs(x + h2 * k1x, v + h2 * k1v, p1 + h2 * k1p, p2 + h2 * k1q, xs_mid)
-            k3x, k3v, k3p, k3q = rhs(x + h2 * k2x, v + h2 * k2v, p1 + h2 * k2p, p2 + h2 * k2q, xs_mid)
-            k4x, k4v, k4p, k4q = rhs(x + h * k3x, v + h * k3v, p1 + h * k3p, p2 + h * k3q, xs_end)
-            x += h6 * (k1x + 2.0 * (k2x + k3x) + k4x)
+            # Classical RK4 on (x, v, P1, P2). Each stage is _make_rhs's rhs written out,
+            # the same operations in the same order (shared subterms computed once):
+            # orifice flows eq. (5), force balance eq. (1) with the inelastic end stop,
+            # continuity eq. (2).
+            # -- stage 1 at (x, v, p1, p2, xs); its velocity k1x is v
+            if positive:
+                d1 = Ps - p1
+                d2 = p2 - Pr
+            else:
+                d1 = p1 - Pr
+                d2 = Ps - p2
+            q1 = gx1 * d1 / sqrt(sqrt(d1 * d1 + pl2))
+            q2 = gx2 * d2 / sqrt(sqrt(d2 * d2 + pl2))
+            dp = p1 - p2
+            k1v = (A * dp - K * x - Fl - Fc * tanh(v * inv_vc) - b * v) * inv_m
+            if x >= xmax:
+                if k1v > 0.0:
+                    k1v = 0.0
+                xc = xmax
+            elif x <= nxmax:
+                if k1v < 0.0:
+                    k1v = 0.0
+                xc = nxmax
+            else:
+                xc = x
+            leak = Ct * dp
+            av = A * v
+            axc = A * xc
+            k1p = be / (V1 + axc) * (q1 - av - leak)
+            k1q = be / (V2 - axc) * (av + leak - q2)
+            # orifice terms at xs_mid (stages 2 and 3)
+            xe = xsl if xs_mid > xsl else (nxsl if xs_mid < nxsl else xs_mid)
+            positive = xe >= 0.0
+            gx1 = g1 * xe
+            gx2 = g2 * xe
+            # -- stage 2 at t + h/2 (state + h/2 k1, xs_mid); its velocity k2x is vm
+            xm = x + h2 * v
+            vm = v + h2 * k1v
+            p1m = p1 + h2 * k1p
+            p2m = p2 + h2 * k1q
+            if positive:
+                d1 = Ps - p1m
+                d2 = p2m - Pr
+            else:
+                d1 = p1m - Pr
+                d2 = Ps - p2m
+            q1 = gx1 * d1 / sqrt(sqrt(d1 * d1 + pl2))
+            q2 = gx2 * d2 / sqrt(sqrt(d2 * d2 + pl2))
+            dp = p1m - p2m
+            k2v = (A * dp - K * xm - Fl - Fc * tanh(vm * inv_vc) - b * vm) * inv_m
+            if xm >= xmax:
+                if k2v > 0.0:
+                    k2v = 0.0
+                xc = xmax
+            elif xm <= nxmax:
+                if k2v < 0.0:
+                    k2v = 0.0
+                xc = nxmax
+            else:
+                xc = xm
+            leak = Ct * dp
+            av = A * vm
+            axc = A * xc
+            k2x = vm
+            k2p = be / (V1 + axc) * (q1 - av - leak)
+            k2q = be / (V2 - axc) * (av + leak - q2)
+            # -- stage 3 at t + h/2 (state + h/2 k2, xs_mid)
+            xm = x + h2 * k2x
+            vm = v + h2 * k2v
+            p1m = p1 + h2 * k2p
+            p2m = p2 + h2 * k2q
+            if positive:
+                d1 = Ps - p1m
+                d2 = p2m - Pr
+            else:
+                d1 = p1m - Pr
+                d2 = Ps - p2m
+            q1 = gx1 * d1 / sqrt(sqrt(d1 * d1 + pl2))
+            q2 = gx2 * d2 / sqrt(sqrt(d2 * d2 + pl2))
+            dp = p1m - p2m
+            k3v = (A * dp - K * xm - Fl - Fc * tanh(vm * inv_vc) - b * vm) * inv_m
+            if xm >= xmax:
+                if k3v > 0.0:
+                    k3v = 0.0
+                xc = xmax
+            elif xm <= nxmax:
+                if k3v < 0.0:
+                    k3v = 0.0
+                xc = nxmax
+            else:
+                xc = xm
+            leak = Ct * dp
+            av = A * vm
+            axc = A * xc
+            k3x = vm
+            k3p = be / (V1 + axc) * (q1 - av - leak)
+            k3q = be / (V2 - axc) * (av + leak - q2)
+            # orifice terms at xs_end (stage 4, and stage 1 of the next sub-step)
+            xe = xsl if xs_end > xsl else (nxsl if xs_end < nxsl else xs_end)
+            positive = xe >= 0.0
+            gx1 = g1 * xe
+            gx2 = g2 * xe
+            # -- stage 4 at t + h (state + h k3, xs_end)
+            xm = x + h * k3x
+            vm = v + h * k3v
+            p1m = p1 + h * k3p
+            p2m = p2 + h * k3q
+            if positive:
+                d1 = Ps - p1m
+                d2 = p2m - Pr
+            else:
+                d1 = p1m - Pr
+                d2 = Ps - p2m
+            q1 = gx1 * d1 / sqrt(sqrt(d1 * d1 + pl2))
+            q2 = gx2 * d2 / sqrt(sqrt(d2 * d2 + pl2))
+            dp = p1m - p2m
+            k4v = (A * dp - K * xm - Fl - Fc * tanh(vm * inv_vc) - b * vm) * inv_m
+            if xm >= xmax:
+                if k4v > 0.0:
+                    k4v = 0.0
+                xc = xmax
+            elif xm <= nxmax:
+                if k4v < 0.0:
+                    k4v = 0.0
+                xc = nxmax
+            else:
+                xc = xm
+            leak = Ct * dp
+            av = A * vm
+            axc = A * xc
+            k4p = be / (V1 + axc) * (q1 - av - leak)
+            k4q = be / (V2 - axc) * (av + leak - q2)
+            # -- RK4 update
+            x += h6 * (v + 2.0 * (k2x + k3x) + vm)
             v += h6 * (k1v + 2.0 * (k2v + k3v) + k4v)
             p1 += h6 * (k1p + 2.0 * (k2p + k3p) + k4p)
             p2 += h6 * (k1q + 2.0 * (k2q + k3q) + k4q)
@@ -410,8 +585,8 @@ class ValveCylinderModel(RuntimeParameters):
                 x = xmax
                 if v > 0.0:
                     v = 0.0
-            elif x < -xmax:
-                x = -xmax
+            elif x < nxmax:
+                x = nxmax
                 if v < 0.0:
                     v = 0.0
             # physical pressures: make-up check valves / check valves to supply
@@ -435,8 +610,18 @@ class ValveCylinderModel(RuntimeParameters):
 
     # ---------------------------------------------------------------- outputs
     def _acceleration(self) -> float:
-        """Acceleration from the force balance eq. (1) + friction at the current state."""
-        return self._rhs(self._x, self._v, self._p1, self._p2, self._xs)[1]
+        """Acceleration from the force balance eq. (1) + friction at the current state (the rhs's)."""
+        A, inv_m, K, Fl, Fc, inv_vc, b = self._constants[:7]
+        x, v = self._x, self._v
+        a = (A * (self._p1 - self._p2) - K * x - Fl - Fc * math.tanh(v * inv_vc) - b * v) * inv_m
+        xmax = self._xmax
+        if x >= xmax:
+            if a > 0.0:
+                a = 0.0
+        elif x <= -xmax:
+            if a < 0.0:
+                a = 0.0
+        return a
 
     def measure(self) -> np.ndarray:
         """Sensor outputs at time_s, ordered as signal_names (noise + quantisation).
@@ -446,20 +631,40 @@ class ValveCylinderModel(RuntimeParameters):
         pressure_adc_bits converter over [0, pressure_full_scale_pa). Each call draws
         new noise.
         """
-        p = self.params
-        vals = [self._x, self._v, self._acceleration(), self._p1, self._p2, p.supply_pressure_pa, p.return_pressure_pa]
+        return np.array(self.measure_values(), dtype=np.float64)
+
+    def measure_values(self) -> list[float]:
+        """:meth:`measure` as a list of plain floats (the same values, no array built)."""
+        x, v, a, p1, p2 = self._x, self._v, self._acceleration(), self._p1, self._p2
+        step, lsb, top, ps, pr = self._sensors
         if self._noisy:
             if self._noise_pos >= len(self._noise_buf):  # draw in blocks: cheaper per call
                 self._noise_buf = self._rng.standard_normal((_NOISE_BLOCK, 7)).tolist()
                 self._noise_pos = 0
             z = self._noise_buf[self._noise_pos]
             self._noise_pos += 1
-            vals = [val + s * zi for val, s, zi in zip(vals, self._stds, z)]
-        vals[0] = quantise(vals[0], p.position_resolution_m)
-        fs, bits = p.pressure_full_scale_pa, p.pressure_adc_bits
-        for i in (3, 4, 5, 6):
-            vals[i] = adc_convert(vals[i], fs, bits)
-        return np.array(vals, dtype=np.float64)
+            s = self._stds
+            x += s[0] * z[0]
+            v += s[1] * z[1]
+            a += s[2] * z[2]
+            p1 += s[3] * z[3]
+            p2 += s[4] * z[4]
+            ps += s[5] * z[5]
+            pr += s[6] * z[6]
+        # sensors.quantise and sensors.adc_convert, inline
+        if step > 0.0:
+            x = math.floor(x / step + 0.5) * step
+        if top:
+            floor = math.floor
+            code = floor(p1 / lsb + 0.5)
+            p1 = (0 if code < 0 else top if code > top else code) * lsb
+            code = floor(p2 / lsb + 0.5)
+            p2 = (0 if code < 0 else top if code > top else code) * lsb
+            code = floor(ps / lsb + 0.5)
+            ps = (0 if code < 0 else top if code > top else code) * lsb
+            code = floor(pr / lsb + 0.5)
+            pr = (0 if code < 0 else top if code > top else code) * lsb
+        return [x, v, a, p1, p2, ps, pr]
 
     def true_state(self) -> dict[str, float]:
         """Noiseless physical state (tests and analysis)."""
