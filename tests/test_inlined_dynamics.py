@@ -451,13 +451,14 @@ def test_s_curve_steps_equal_the_sum_of_quintics_bit_for_bit(steps, rise):
         assert bits(r.xd, r.xd_dot, r.xd_ddot, r.xd_dddot) == bits(x, v, a, j), t
 
 
-def test_fifth_order_move_is_unchanged():
-    traj = FifthOrderMove(0.0, 0.5, 0.0, 1.0)
-    for k in range(0, 2000, 3):
+@pytest.mark.parametrize("start, end, t0, duration", [(0.0, 0.5, 0.0, 1.0), (-0.0, -0.3, 0.5, 0.7), (0.2, 0.2, 1.0, 0.3)])
+def test_fifth_order_move_equals_start_plus_quintic_bit_for_bit(start, end, t0, duration):
+    traj = FifthOrderMove(start, end, t0, duration)
+    for k in range(0, 2500, 3):
         t = k * DT
-        p, v, a, j = _quintic(0.5, 0.0, 1.0, t)
+        p, v, a, j = _quintic(end - start, t0, duration, t)
         r = traj.evaluate(t)
-        assert bits(r.xd, r.xd_dot, r.xd_ddot, r.xd_dddot) == bits(0.0 + p, v, a, j)
+        assert bits(r.xd, r.xd_dot, r.xd_ddot, r.xd_dddot) == bits(start + p, v, a, j), t
 
 
 # ------------------------------------------------------------------- the event scheduler

@@ -194,10 +194,27 @@ class FifthOrderMove(Trajectory):
         self.end_m = _number("end_m", end_m)
         self.start_time_s = _number("start_time_s", start_time_s)
         self.duration_s = _positive("duration_s", duration_s)
+        # _quintic's arguments and per-call factors: delta, delta / T, delta / T^2, delta / T^3
+        delta, T = self.end_m - self.start_m, self.duration_s
+        self._terms = (delta, delta / T, delta / (T * T), delta / (T * T * T))
 
     def evaluate(self, t_s: float) -> ReferenceSample:
-        p, v, a, j = _quintic(self.end_m - self.start_m, self.start_time_s, self.duration_s, t_s)
-        return ReferenceSample(self.start_m + p, v, a, j)
+        # start_m + _quintic(end_m - start_m, start_time_s, duration_s, t_s), inline
+        t0 = self.start_time_s
+        if t_s < t0:
+            return ReferenceSample(self.start_m + 0.0, 0.0, 0.0, 0.0)
+        delta, gv, ga, gj = self._terms
+        tau = (t_s - t0) / self.duration_s
+        if tau > 1.0:
+            return ReferenceSample(self.start_m + delta, 0.0, 0.0, 0.0)
+        t2 = tau * tau
+        t3 = t2 * tau
+        return ReferenceSample(
+            self.start_m + delta * (10.0 * t3 - 15.0 * t3 * tau + 6.0 * t3 * t2),
+            gv * (30.0 * t2 - 60.0 * t3 + 30.0 * t2 * t2),
+            ga * (60.0 * tau - 180.0 * t2 + 120.0 * t3),
+            gj * (60.0 - 360.0 * tau + 360.0 * t2),
+        )
 
     def to_mapping(self) -> dict[str, Any]:
         return {

@@ -646,7 +646,7 @@ class PneumaticCylinderModel(RuntimeParameters):
         h = dt / n
         h2 = 0.5 * h
         h6 = h / 6.0
-        m11, m12, _m21, _m22, e11, e12, e21, e22 = self._phi(h)
+        m11, m12, _m21, _m22, e11, e12, e21, e22 = self._phi_cache.get(h) or self._phi(h)
         rhs = self._rhs_open
         # moving mass M(t) = m_base + rate * clip(t - t_fill, 0, t_end - t_fill), inline (3 per sub-step)
         m_base, rate, t_fill, t_full = self._fill_constants

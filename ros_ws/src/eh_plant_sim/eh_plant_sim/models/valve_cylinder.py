@@ -421,7 +421,7 @@ class ValveCylinderModel(RuntimeParameters):
         h = dt / n
         h2 = 0.5 * h
         h6 = h / 6.0
-        m11, m12, _m21, _m22, e11, e12, e21, e22 = self._phi(h)
+        m11, m12, _m21, _m22, e11, e12, e21, e22 = self._phi_cache.get(h) or self._phi(h)
         A, inv_m, K, Fl, Fc, inv_vc, b, be, Ct, g1, g2, V1, V2, Ps, Pr, pl2, xmax, xsl = self._constants
         nxmax = -xmax
         nxsl = -xsl
