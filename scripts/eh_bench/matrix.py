@@ -12,7 +12,7 @@ with ``--in-process``, the in-process simulation analysed the same way. Writes::
                                            in-process alike) the runs overlaid
     OUT/runs/<scenario>__<controller>/     the run directories (over ROS)
 
-A scenario ranks by its first bound (``targets``) when it has one, else by max |e|.
+A scenario ranks by its first bound (``targets``) when it has one, else by max |e|; ties by max |e|.
 """
 
 from __future__ import annotations
@@ -176,9 +176,15 @@ def matrix(out: Path | str, *, in_process: bool = False, scenarios: Sequence[str
 
 
 def _ranked(scenario: Scenario, cells: list[MatrixEntry]) -> list[MatrixEntry]:
+    """Best first by the ranking figure; a tie (two bands of the same sensor counts) by max |e|."""
     metric = ranking_metric(scenario)
     ran = [c for c in cells if c.metrics is not None]
-    return sorted(ran, key=lambda c: (c.metrics.get(metric) is None, c.metrics.get(metric) or 0.0, c.controller))
+
+    def key(c: MatrixEntry):
+        value, second = c.metrics.get(metric), c.metrics.get(DEFAULT_METRIC)
+        return (value is None, value or 0.0, second is None, second or 0.0, c.controller)
+
+    return sorted(ran, key=key)
 
 
 def _summary(chosen: list[Scenario], cells: list[MatrixEntry], out: Path, in_process: bool,

@@ -137,6 +137,9 @@ class Huang2008Params:
     output_gain_v: float = field(default=1.0, metadata=_f(pos=True, doc="valve volts per unit of u"))
     command_min_v: float = field(default=0.0, metadata=_f(doc="lower limit of the valve input"))
     command_max_v: float = field(default=10.0, metadata=_f(doc="upper limit of the valve input"))
+    # the bench's name of the command it drives (the law is model-free: any actuator whose
+    # input moves the piston one way above the null and the other way below it)
+    command_name: str = field(default="valve_voltage_V", metadata=_f(doc="name of the command signal (the bench's)"))
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -179,6 +182,10 @@ class Huang2008Params:
 
 def _check(name: str, value: Any, default: Any, meta: Mapping[str, Any]) -> Any:
     """Type and range check of one field (int -> float promotion, list -> tuple)."""
+    if isinstance(default, str):
+        if not isinstance(value, str) or not value:
+            raise ValueError(f"parameter {name!r}: expected a non-empty string, got {value!r}")
+        return value
     if isinstance(default, bool):
         if not isinstance(value, bool):
             raise ValueError(f"parameter {name!r}: expected true/false, got {type(value).__name__} {value!r}")
@@ -267,6 +274,7 @@ class Huang2008FatAmsscLaw(ControlLaw):
         self.params = params
         p = params
         self.command_limits = (p.command_min_v, p.command_max_v)
+        self.command_name = p.command_name
         self._n = p.fourier_terms
         self._names = estimate_names(self._n)
         # per-tick constants: the gains, the update laws' 1/Q and sigma, the valve output
