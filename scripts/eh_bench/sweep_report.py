@@ -193,6 +193,14 @@ def _plots(run: SweepRun, out_dir: Path) -> list[tuple[Path, str]]:
                        color="tab:red", label="failed")
         ax.set_title(g.name, fontsize=9)
         ax.tick_params(labelsize=7)
+        if g.distribution == "loguniform":
+            ax.set_xscale("log")
+        values = [_value(r, metric) * scale for r in ok]
+        if values and min(values) > 0 and max(values) / min(values) > 30:
+            ax.set_yscale("log")   # limit cycles beside micrometre tracking: both must show
+        if ax in axes[:, 0]:
+            unit = unit_of(kind_of(metric), _context(run))
+            ax.set_ylabel(metric_label(metric) + (f" [{unit}]" if unit else ""), fontsize=8)
     for ax in list(axes.flat)[len(groups):]:
         ax.set_visible(False)
     fig.suptitle(f"{metric_label(metric)} against each group's factor (1 = nominal)", fontsize=10)
