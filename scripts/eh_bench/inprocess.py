@@ -72,12 +72,12 @@ def simulate(scenario: Scenario, controller: str, duration_s: float | None = Non
     estimate_names = tuple(law.estimates())
 
     n = round(duration / TICK_PERIOD_S)
-    # Rows are gathered in lists and become float64 arrays once, at the end: the same
-    # values as writing each row into a preallocated array, without a numpy call per tick.
-    states: list[list[float]] = []
-    commands: list[float] = []
-    references: list[tuple[float, float, float, float]] = []
-    estimate_rows: list[tuple[float, ...]] = []
+    # Each row goes into its array at once: keeping a run's rows as Python objects
+    # until the end is slower (a kilobyte a tick of live floats and tuples).
+    state = np.empty((n, len(names)))
+    command = np.empty(n)
+    reference = np.empty((n, 4))
+    estimates = np.empty((n, len(estimate_names)))
     dt = TICK_PERIOD_S
     measure, step, apply = plant.measure_values, plant.step, guard.apply
     evaluate, update = trajectory.evaluate, law.update
@@ -92,20 +92,15 @@ def simulate(scenario: Scenario, controller: str, duration_s: float | None = Non
                 guard.follow(plant.command_limits, plant.safe_command)
             next_event_s = scheduler.next_time_s()
         values = measure()  # plain floats: the law's arithmetic is scalar
-        states.append(values)
+        state[k] = values
         ref = evaluate(t)
         signals = dict(zip(required, values)) if prefix else {name: values[i] for name, i in pairs}
         u = update(t, signals, ref, dt)
-        commands.append(u)
-        references.append((ref.xd, ref.xd_dot, ref.xd_ddot, ref.xd_dddot))
+        command[k] = u
+        reference[k] = (ref.xd, ref.xd_dot, ref.xd_ddot, ref.xd_dddot)
         if estimate_values is not None:
-            estimate_rows.append(estimate_values())
+            estimates[k] = estimate_values()
         step(apply(u), dt)
-    state = np.array(states, dtype=np.float64).reshape(n, len(names))
-    command = np.array(commands, dtype=np.float64).reshape(n)
-    reference = np.array(references, dtype=np.float64).reshape(n, 4)
-    estimates = (np.array(estimate_rows, dtype=np.float64).reshape(n, len(estimate_names)) if estimate_names
-                 else np.empty((n, 0)))
     return InProcessRun(
         scenario=scenario.name,
         controller=controller,
