@@ -41,4 +41,7 @@ def test_recorder_drops_nothing_for_60_s_in_real_time_under_load(tmp_path):
     applied = recording.timing.column("applied_command_tick")
     applied = np.unique(applied[np.isfinite(applied)]).astype(np.int64)
     missing = np.setdiff1d(applied, recording.command.ticks)
-    assert applied.size > 50_000 and missing.size == 0, f"{missing.size} applied commands not recorded"
+    # Half the ticks answered is a sanity bound (a loaded 2-core machine answered 49 000 to
+    # 58 000): the check below must not pass for want of commands to check.
+    assert applied.size > 30_000, f"only {applied.size} commands applied"
+    assert missing.size == 0, f"{missing.size} applied commands not recorded"
