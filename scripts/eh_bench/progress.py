@@ -10,6 +10,8 @@ decoded. A record still being written is left for the next poll.
 
 The recorder writes whole chunks (about 1 MiB, ≈ 1.3 s of a valve-bench run), so
 the figure lags the plant by up to a chunk; it never runs ahead of it.
+
+:func:`format_duration` writes the durations of progress lines (elapsed, time left).
 """
 
 from __future__ import annotations
@@ -18,6 +20,18 @@ import struct
 from pathlib import Path
 
 from .bagio import _decompress
+
+def format_duration(seconds: float) -> str:
+    """``42 s``, ``3 min 07 s``, ``1 h 05 min``."""
+    seconds = max(0, int(round(seconds)))
+    if seconds < 60:
+        return f"{seconds} s"
+    minutes, seconds = divmod(seconds, 60)
+    if minutes < 60:
+        return f"{minutes} min {seconds:02d} s"
+    hours, minutes = divmod(minutes, 60)
+    return f"{hours} h {minutes:02d} min"
+
 
 _MAGIC = b"\x89MCAP0\r\n"
 _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK = 4, 5, 6

@@ -37,7 +37,7 @@ from typing import Any, Callable, Sequence
 
 from .claims import FAILS, HOLDS, UNTESTED, ClaimResult, Registry, evaluate_claim, load_registry
 from .document import Cell, Document, write_text_atomic
-from .progress import BagTail
+from .progress import BagTail, format_duration
 
 __all__ = ["RunPlan", "RunScheduler", "plan_runs", "reproduce", "main_options"]
 
@@ -106,17 +106,6 @@ def plan_runs(registry: Registry, out: Path, duration_s: float | None, reuse: bo
     return plans
 
 
-def _fmt_duration(seconds: float) -> str:
-    seconds = max(0, int(round(seconds)))
-    if seconds < 60:
-        return f"{seconds} s"
-    m, s = divmod(seconds, 60)
-    if m < 60:
-        return f"{m} min {s:02d} s"
-    h, m = divmod(m, 60)
-    return f"{h} h {m:02d} min"
-
-
 class RunScheduler:
     """Starts ``eh-bench run`` subprocesses, follows them, prints progress."""
 
@@ -177,7 +166,7 @@ class RunScheduler:
                 rate = span / wall_sim
                 self.rates.append(rate)
                 self.overheads.append(max(0.0, plan.wall_s - plan.duration_s / rate))
-        self._event(f"{plan.status:<8} {plan.name} in {_fmt_duration(plan.wall_s)}"
+        self._event(f"{plan.status:<8} {plan.name} in {format_duration(plan.wall_s)}"
                     + (f": {plan.reason}" if plan.status in ("failed", "incomplete") else ""))
 
     def stop_all(self) -> None:
@@ -242,7 +231,7 @@ class RunScheduler:
                              f"({100 * p.simulated / p.duration_s:.0f} %)")
         return (f"{done}/{len(self.plans)} ended" + (f" ({failed} failed)" if failed else "")
                 + (f"; running: {', '.join(parts)}" if parts else "")
-                + f"; about {_fmt_duration(self.eta_s())} left")
+                + f"; about {format_duration(self.eta_s())} left")
 
     def _show_progress(self, force: bool = False) -> None:
         now = time.monotonic()
@@ -410,7 +399,7 @@ def _report(registry: Registry, plans: list[RunPlan], results: list[ClaimResult]
         f"Every experiment of the registry {info['registry']} was run on this bench with eh-bench run "
         f"(plant, controller and recorder as ROS 2 processes, lockstep) and analysed from its bag. Each claim "
         f"of a paper is put beside this bench's figure and judged by the criterion written next to it. "
-        f"Generated {info['generated']} with --jobs {info['jobs']}; the runs took {_fmt_duration(info['wall_s'])}."
+        f"Generated {info['generated']} with --jobs {info['jobs']}; the runs took {format_duration(info['wall_s'])}."
     )
     if info.get("duration_override") is not None:
         doc.para(f"NOTE: every run was cut to {info['duration_override']:g} s simulated (--duration); the "
@@ -434,7 +423,7 @@ def _report(registry: Registry, plans: list[RunPlan], results: list[ClaimResult]
         [p.scenario, p.controller, Cell(p.status + (f": {p.reason}" if p.reason and not p.ok else ""),
                                         "pass" if p.status == "done" else ("na" if p.ok else "fail")),
          Cell(format_value(p.metrics.get("duration_s") if p.metrics else None, "s"), "num"),
-         Cell(_fmt_duration(p.wall_s) if p.wall_s is not None else "-", "num"),
+         Cell(format_duration(p.wall_s) if p.wall_s is not None else "-", "num"),
          Cell(format_value(p.metrics.get("max_abs_error_m") if p.metrics else None, "mm"), "num"),
          format_value(p.metrics.get("recording_complete") if p.metrics else None, "bool"),
          os.path.relpath(p.out_dir, out) if p.out_dir.exists() else "-"]

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from .parameter_files import plant_model_parameters
+from .progress import format_duration
 from .scenarios import Scenario
 from .uncertainty import Sample, Uncertainty, load_uncertainty
 
@@ -156,23 +157,12 @@ def default_workers() -> int:
     return max(1, os.cpu_count() or 1)
 
 
-def _fmt_duration(seconds: float) -> str:
-    seconds = max(0, int(round(seconds)))
-    if seconds < 60:
-        return f"{seconds} s"
-    minutes, seconds = divmod(seconds, 60)
-    if minutes < 60:
-        return f"{minutes} min {seconds:02d} s"
-    hours, minutes = divmod(minutes, 60)
-    return f"{hours} h {minutes:02d} min"
-
-
 def progress_line(done: int, total: int, failed: int, elapsed_s: float) -> str:
     rate = done / elapsed_s if elapsed_s > 0 else 0.0
     left = (total - done) / rate if rate > 0 else float("nan")
     text = f"runs {done}/{total}" + (f" ({failed} failed)" if failed else "")
     text += f" · {60 * rate:.0f} runs/min"
-    text += f" · about {_fmt_duration(left)} left" if math.isfinite(left) else " · time left: measuring"
+    text += f" · about {format_duration(left)} left" if math.isfinite(left) else " · time left: measuring"
     return text
 
 
@@ -285,6 +275,6 @@ def sweep(scenario: Scenario, controller: str, samples: int, seed: int, out: Pat
         journal.close()
     summary = write_sweep(run, out, outliers=outliers)
     rate = run.runs_per_minute
-    progress(f"{len(run.results)} runs in {_fmt_duration(run.wall_s)}"
+    progress(f"{len(run.results)} runs in {format_duration(run.wall_s)}"
              + (f" ({rate:.0f} runs/min)" if rate else "") + f"; report: {out / 'report.html'} (and report.md, sweep.json)")
     return summary
