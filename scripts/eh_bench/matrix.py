@@ -265,10 +265,12 @@ def _document(summary: dict, figures: dict, out: Path) -> Document:
                 if summary["duration_override"] else ""))
     doc.para("A controller runs on a bench when the bench measures every signal its law reads, has an actuator "
              "of a kind it can drive, and the controller has nominal parameters (a tuning) for it "
-             "(eh_bench/compatibility.py). Each scenario ranks by its first bound, else by max |e|.", note=True)
+             "(eh_bench/compatibility.py). Each scenario ranks by its first bound, else by max |e|; a tie by max |e|.",
+             note=True)
     for board in summary["scenarios"]:
         doc.heading(f"{board['scenario']} ({board['bench']})")
-        metric = board["ranking_metric"]
+        doc.para(f"Ranked by {LEADERBOARD_ROWS.get(board['ranking_metric'], board['ranking_metric'])}, best first.",
+                 note=True)
         header = ["rank", "controller", *LEADERBOARD_ROWS.values(), "bounds met", "tuning", "run"]
         rows = []
         for r in board["ranking"]:

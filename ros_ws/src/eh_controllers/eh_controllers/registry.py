@@ -63,7 +63,7 @@ class ControllerSpec:
     @property
     def required_signals(self) -> tuple[str, ...]:
         """The state signals the law reads (its class's ``required_signals``)."""
-        return tuple(getattr(self.law_factory, "__self__", None).required_signals)
+        return tuple(self.law_factory.__self__.required_signals)  # the factory is the class's from_mapping
 
     @property
     def benches(self) -> tuple[str, ...]:
