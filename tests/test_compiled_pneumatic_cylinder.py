@@ -1,4 +1,4 @@
-"""The compiled pneumatic cylinder is its Python source, bit for bit (eh_plant_sim.models.jit).
+"""The compiled pneumatic cylinder is its Python source, bit for bit (eh_msgs_util.jit).
 
 One fixed run (from a start near the far end: into the stop at x = L, held there, pulled
 off, a fast reversal, slow reversals with stick-slip, a parameter change mid-run, the
@@ -11,14 +11,12 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
-from eh_plant_sim.models import jit
+from eh_msgs_util import jit
+from kernels import uncompiled_trace
 from eh_plant_sim.models.pneumatic_cylinder import PneumaticCylinderModel, PneumaticCylinderParams
 from eh_plant_sim.presets import load_preset
 
@@ -71,11 +69,7 @@ def first_difference(a: list, b: list, names: list) -> str:
 @pytest.mark.skipif(not jit.COMPILED, reason="kernels not compiled in this process (numba missing or EH_BENCH_JIT=0)")
 def test_compiled_run_equals_the_python_source_bit_for_bit():
     compiled = trace()
-    env = dict(os.environ, **{jit.JIT_ENV: "0"})
-    done = subprocess.run([sys.executable, __file__], env=env, capture_output=True, text=True, timeout=600,
-                          cwd=Path(__file__).resolve().parents[1])
-    assert done.returncode == 0, done.stderr
-    python = json.loads(done.stdout)
+    python = uncompiled_trace(__file__)
     assert compiled["compiled"] and not python["compiled"]
     # the run covers what it claims: both stops, stick-slip sub-step counts and fast-move ones
     assert 1.0 in compiled["contact"] and -1.0 in compiled["contact"]

@@ -1,4 +1,4 @@
-"""The compiled pump-cylinder kernels give the pure-Python results bit for bit (models/jit.py).
+"""The compiled pump-cylinder kernels give the pure-Python results bit for bit (eh_msgs_util.jit).
 
 One fixed run (slow reversals through the seal's pre-sliding range, a parameter change
 mid-run, both end stops, a NaN command, ticks of other lengths; the rolling preset with
@@ -11,14 +11,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
-from eh_plant_sim.models import jit
+from eh_msgs_util import jit
+from kernels import assert_same_rows, uncompiled_trace
 
 HOLDING_V = 1.7734862616952944  # the preset's holding command (238 r/min through the dead-zone)
 
@@ -58,20 +55,13 @@ def trace() -> dict:
 @pytest.mark.skipif(not jit.COMPILED, reason="numba is not installed (or EH_BENCH_JIT=0): nothing to compare")
 def test_compiled_kernels_equal_pure_python_bit_for_bit():
     compiled = trace()
-    env = dict(os.environ, **{jit.JIT_ENV: "0"})
-    done = subprocess.run([sys.executable, str(Path(__file__).resolve())], env=env, capture_output=True, text=True,
-                          timeout=600, check=False)
-    assert done.returncode == 0, done.stderr
-    pure = json.loads(done.stdout)
-    assert compiled["compiled"] and not pure["compiled"]
-    assert len(pure["rows"]) == len(compiled["rows"]) == 1007
+    pure = uncompiled_trace(__file__)
     # the run did what it says: both stops reached, the seal reversed (truth: x at index 0, z at 8)
     x = [float.fromhex(r[0]) for r in compiled["rows"]]
     z = [float.fromhex(r[8]) for r in compiled["rows"]]
     assert max(x) == 1e-4 and min(x) == -1e-4
     assert max(z) > 1e-5 and min(z) < -1e-5
-    for k, (a, b) in enumerate(zip(compiled["rows"], pure["rows"])):
-        assert a == b, f"tick {k}: compiled {a} != pure Python {b}"
+    assert_same_rows(compiled, pure, 1007)
 
 
 if __name__ == "__main__":  # the pure-Python side, run by the test in a subprocess

@@ -1,4 +1,4 @@
-"""The compiled valve-cylinder kernels give the pure-Python results bit for bit (models/jit.py).
+"""The compiled valve-cylinder kernels give the pure-Python results bit for bit (eh_msgs_util.jit).
 
 One fixed run, with velocity reversals, stick-slip at creep speed, end-stop contact,
 out-of-range and NaN commands, a longer tick and a parameter change mid-run (physics
@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from eh_plant_sim.models import jit
+from eh_msgs_util import jit
 from eh_plant_sim.models.valve_cylinder import ValveCylinderModel, ValveCylinderParams
 
 TICKS = 2600

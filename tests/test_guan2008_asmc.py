@@ -272,17 +272,18 @@ def test_half_step_prediction_is_what_1khz_needs():
 
 def test_no_adapt_estimates_never_move():
     law = registry.make_law("asmc-noadapt")
-    nominal = law.nominal_estimates()
     moved = []
 
     def check(law, _u):
-        if law.estimates() != nominal:
+        if law.estimates() != law.nominal_estimates():
             moved.append(law.estimates())
 
     closed_loop(law, DesignPlant(V1=3.34e-4, V2=3.64e-4), duration=3.0, on_tick=check)
+    # all rates zero, adaptation left on: the same
+    law = Guan2008AdaptiveSlidingLaw(Guan2008Params(gamma_theta_a=(0.0,) * 5, gamma_theta_b=(0.0,) * 4,
+                                                    gamma_phi=(0.0, 0.0)))
+    closed_loop(law, DesignPlant(V1=3.34e-4, V2=3.64e-4), duration=1.0, on_tick=check)
     assert not moved
-    assert Guan2008AdaptiveSlidingLaw(Guan2008Params(gamma_theta_a=(0.0,) * 5, gamma_theta_b=(0.0,) * 4,
-                                                     gamma_phi=(0.0, 0.0)))._adapt is False
 
 
 def test_adaptive_estimates_stay_in_bounds_on_the_design_model_with_long_pipes():

@@ -166,7 +166,7 @@ def test_a_chain_that_does_not_add_up_is_refused_naming_the_channel(transducers,
 
 _RUN_CHAIN = """
 import json, math, numpy as np
-from eh_plant_sim.models import jit
+from eh_msgs_util import jit
 from eh_plant_sim.instruments import DataAcquisition, DerivedChannel, Transducer
 daq = DataAcquisition(("x_m", "v_m_s", "a_m_s2", "p_pa"),
     [Transducer.encoder("x_m", 0, 1e-7, noise_std=5e-8), Transducer.adc("p_pa", 1, 0.0, 2.5e7, 16, noise_std=5e3, bandwidth_hz=300.0)],

@@ -13,6 +13,8 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
+  <!-- the adaptive laws' kernels (eh_msgs_util.jit) work on float64 arrays -->
+  <exec_depend>python3-numpy</exec_depend>
   <!-- launch/controller.launch.py -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>

@@ -17,6 +17,8 @@
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- Compiled plant and law kernels (jit.py) where numba is installed; a pure-Python fallback otherwise. -->
+  <exec_depend>python3-numba</exec_depend>
   <!-- The recorder writes its bags with the MCAP library and takes the message
        definitions from rosbags' type store (PyPI: mcap, rosbags). rosdep has no
        key for either (rosdistro's rosdep/python.yaml); these are keys in the form

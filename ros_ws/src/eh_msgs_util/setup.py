@@ -28,7 +28,7 @@ setup(
         (f"share/{PACKAGE}/launch", glob("launch/*.py")),
     ],
     install_requires=["setuptools"],
-    zip_safe=True,
+    zip_safe=False,  # the compiled kernels (jit.py) read their sources
     maintainer="eh-bench maintainers",
     maintainer_email="maintainers@eh-bench.invalid",
     description="Servo bench message contract, topic names, QoS, time helpers, recorder and live view.",

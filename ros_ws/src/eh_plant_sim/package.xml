@@ -15,8 +15,6 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <!-- Compiled plant kernels where numba is installed; a pure-Python fallback otherwise. -->
-  <exec_depend>python3-numba</exec_depend>
   <!-- launch/bench.launch.py -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>

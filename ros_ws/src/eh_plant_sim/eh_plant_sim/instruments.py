@@ -52,7 +52,7 @@ before the run) and every sample advances it by one tick: ``sample`` is called
 once per tick. The filter state survives a change of the chain's coefficients
 (run-time parameter changes), as a real DAQ's would.
 
-The per-sample arithmetic is one kernel (``models.jit``), compiled where numba is
+The per-sample arithmetic is one kernel (``eh_msgs_util.jit``), compiled where numba is
 installed; its coefficients are a float64 table built once per configuration.
 """
 
@@ -64,7 +64,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .models.jit import kernel
+from eh_msgs_util.jit import kernel
 
 __all__ = ["Transducer", "DerivedChannel", "DataAcquisition", "observer_gains", "analog_lag_coefficients",
            "DERIVATION_METHODS"]

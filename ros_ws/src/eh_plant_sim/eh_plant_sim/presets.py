@@ -34,7 +34,6 @@ the config directories is that of :class:`eh_msgs_util.parameter_files.PresetDir
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 from eh_msgs_util.parameter_files import PresetDirectory
 
@@ -46,27 +45,9 @@ NODE_KEY = "plant"
 
 _PRESETS = PresetDirectory(PACKAGE, NODE_KEY, Path(__file__).resolve().parent.parent / "config")
 
-
-def config_dirs() -> list[Path]:
-    """Existing candidate config directories, in search order (duplicates removed)."""
-    return _PRESETS.config_dirs()
-
-
-def available_presets() -> list[str]:
-    """Names of all presets found in any config directory, sorted."""
-    return _PRESETS.available()
-
-
-def preset_path(name: str) -> Path:
-    """Path of preset ``name`` (without ``.yaml``); unknown name -> ValueError listing the available ones."""
-    return _PRESETS.path(name)
-
-
-def read_preset_file(path: str | Path) -> dict[str, Any]:
-    """Flat parameters the node ``plant`` gets from the ROS 2 parameter file ``path``."""
-    return _PRESETS.read(path)
-
-
-def load_preset(name: str) -> dict[str, Any]:
-    """Flat parameter mapping of preset ``name`` (includes the ``preset`` key)."""
-    return _PRESETS.load(name)
+# The package's front on its presets: PresetDirectory's methods, under the names callers use.
+config_dirs = _PRESETS.config_dirs
+available_presets = _PRESETS.available
+preset_path = _PRESETS.path
+read_preset_file = _PRESETS.read
+load_preset = _PRESETS.load

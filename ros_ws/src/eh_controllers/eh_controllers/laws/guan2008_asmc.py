@@ -98,6 +98,9 @@ import math
 from dataclasses import dataclass
 from collections.abc import Mapping
 
+import numpy as np
+
+from eh_msgs_util.jit import kernel
 from eh_msgs_util.params import param, validate_fields
 
 from .base import LawParameters, ReferenceSample
@@ -317,6 +320,148 @@ def derive_theta_bounds(ranges: Mapping[str, tuple[float, float]]) -> dict[str, 
     return corner_bounds(derive_theta, ranges, _PHYSICAL, ESTIMATE_NAMES)
 
 
+# Where the tick kernel finds its constants and switches (``_derive``) and keeps its state.
+(_LAM_3, _LAM2_3, _LAM3, _RATE0, _K, _FLOOR, _VALVE_LAG, _MEASUREMENT_LAG, _TAU1, _TAU2,
+ _UMAX) = (0, 1, 2, 3, 14, 15, 16, 17, 18, 19, 20)
+_N_CONSTANTS = 21
+(_JERK_FROM_DIFFERENCE, _TRAPEZOID, _HALF_STEP, _USE_NUMERATOR, _INVERT, _ADAPT,
+ _ADAPT_SATURATED) = range(7)
+_INTEGRAL, _E_PREV, _X3_PREV, _U_PREV, _U_PREV2, _STARTED, _LAST_Z, _LAST_OPENING = range(8)
+
+
+@kernel
+def _tick(x1: float, x2: float, x3m: float, p1: float, p2: float, ps: float, pr: float,
+          xd: float, vd: float, ad: float, jd: float, dt_s: float, constants: np.ndarray, switches: np.ndarray,
+          th: np.ndarray, boxes: np.ndarray, state: np.ndarray) -> float:
+    """One tick (steps 1-7 of :class:`Guan2008AdaptiveSlidingLaw`): the valve command.
+
+    ``th`` (the estimates, ``ESTIMATE_NAMES``) and ``state`` are updated in place,
+    unless the requested opening is not finite: then it is returned and nothing is
+    changed. ``boxes`` holds the projection boxes' lower and upper ends.
+    """
+    started = state[_STARTED] > 0.0
+    x3 = x3m
+    if started:
+        jerk = (x3m - state[_X3_PREV]) / dt_s if switches[_JERK_FROM_DIFFERENCE] else jd
+    else:
+        jerk = jd
+    # --- the readings lag the piston by the DAQ filter's delay: predict them over it
+    lag = constants[_MEASUREMENT_LAG]
+    if lag > 0.0:
+        x1 = x1 + lag * (x2 + 0.5 * lag * (x3 + lag * jerk / 3.0))
+        x2 = x2 + lag * (x3 + 0.5 * lag * jerk)
+        x3 = x3 + lag * jerk
+
+    # --- int(e) of eq. (24) up to t_k from the samples e_0..e_k ---------------
+    e_k = x1 - xd
+    if started:
+        if switches[_TRAPEZOID]:
+            integral = state[_INTEGRAL] + 0.5 * (state[_E_PREV] + e_k) * dt_s
+        else:  # rectangle (forward Euler): I_k = I_{k-1} + e_{k-1} dt
+            integral = state[_INTEGRAL] + state[_E_PREV] * dt_s
+    else:
+        integral = 0.0
+
+    # --- evaluate at t_k + H: H = dt/2 is the mean of the zero-order hold -----
+    hh = (0.5 * dt_s if switches[_HALF_STEP] else 0.0) + constants[_VALVE_LAG]
+    if hh > 0.0:
+        x1 = x1 + hh * (x2 + 0.5 * hh * (x3 + hh * jerk / 3.0))
+        x2 = x2 + hh * (x3 + 0.5 * hh * jerk)
+        x3 = x3 + hh * jerk
+        xd = xd + hh * (vd + 0.5 * hh * (ad + hh * jd / 3.0))
+        vd = vd + hh * (ad + 0.5 * hh * jd)
+        ad = ad + hh * jd
+        e = x1 - xd
+        zi = integral + 0.5 * (e_k + e) * hh
+    else:
+        e = e_k
+        zi = integral
+
+    # --- sliding surface (24) and a (26) -----------------------------------------
+    lam_3 = constants[_LAM_3]     # 3 lam
+    lam2_3 = constants[_LAM2_3]   # 3 lam^2
+    lam3 = constants[_LAM3]       # lam^3
+    z = (x3 - ad) + lam_3 * (x2 - vd) + lam2_3 * e + lam3 * zi
+    a = lam_3 * x3 + lam2_3 * x2 + lam3 * x1 - jd - lam_3 * ad - lam2_3 * vd - lam3 * xd
+
+    # --- numerator of (27): u1 + u2 + u3 -------------------------------------------
+    x1x2 = x1 * x2
+    x1sq = x1 * x1
+    w = x2 * z + 2.0 * x1 * a  # bracket of the phi2 terms in u2 and (30)
+    u1 = x1x2 * z + x1sq * a
+    u2 = (th[0] * x1 + th[1] * x2 + th[2] * x3 + th[3] * x1x2 - th[4] * x1sq * x2
+          - th[9] * a - 0.5 * th[10] * w)
+    u3 = -constants[_K] * z
+    num = u1 + u2 + u3
+
+    # --- s(u) and R1, R2, eqs (4), (7), (8) ------------------------------------------
+    positive = (num >= 0.0) if switches[_USE_NUMERATOR] else (state[_U_PREV] >= 0.0)
+    if positive:
+        r1 = math.sqrt(ps - p1) if ps > p1 else 0.0
+        r2 = math.sqrt(p2 - pr) if p2 > pr else 0.0
+    else:
+        r1 = math.sqrt(p1 - pr) if p1 > pr else 0.0
+        r2 = math.sqrt(ps - p2) if ps > p2 else 0.0
+
+    # --- u, eq. (27) --------------------------------------------------------------------
+    den = th[5] * r1 + th[6] * r2 + (th[7] * r2 - th[8] * r1) * x1
+    supply = ps - pr
+    floor = constants[_FLOOR] * math.sqrt(supply) if supply > 0.0 else 0.0
+    if den < floor:
+        den = floor
+    if den < 1e-12:
+        den = 1e-12
+    u_raw = num / den
+    if not math.isfinite(u_raw):
+        return u_raw
+    umax = constants[_UMAX]
+    u = umax if u_raw > umax else (-umax if u_raw < -umax else u_raw)
+
+    # --- adaptation (28)-(30), projection (23): Euler step clamped to the box ------
+    if switches[_ADAPT] and (u == u_raw or switches[_ADAPT_SATURATED]):
+        g = constants[_RATE0:_RATE0 + 11]  # -Gamma1, Gamma2, Gamma3 with their signs
+        zu = z * u
+        rates = np.empty(11)
+        rates[0] = g[0] * z * x1                    # (28)
+        rates[1] = g[1] * z * x2
+        rates[2] = g[2] * z * x3
+        rates[3] = g[3] * z * x1x2
+        rates[4] = g[4] * z * x1sq * x2
+        rates[5] = g[5] * zu * r1                   # (29)
+        rates[6] = g[6] * zu * r2
+        rates[7] = g[7] * zu * r2 * x1
+        rates[8] = g[8] * zu * r1 * x1
+        rates[9] = g[9] * z * a                     # (30)
+        rates[10] = g[10] * z * 0.5 * w
+        for i in range(11):
+            v = th[i] + dt_s * rates[i]
+            th[i] = boxes[1, i] if v > boxes[1, i] else (boxes[0, i] if v < boxes[0, i] else v)
+
+    # --- optional inversion of the nominal spool lag --------------------------------
+    command = u
+    u_prev = state[_U_PREV]
+    if switches[_INVERT]:
+        if started:
+            du = (u - u_prev) / dt_s
+            ddu = (u - 2.0 * u_prev + state[_U_PREV2]) / (dt_s * dt_s)
+        else:
+            du = ddu = 0.0
+            u_prev = u
+        command = u + constants[_TAU1] * du + constants[_TAU2] * ddu
+        command = umax if command > umax else (-umax if command < -umax else command)
+
+    # --- commit the state of this tick ------------------------------------------------
+    state[_INTEGRAL] = integral
+    state[_E_PREV] = e_k
+    state[_X3_PREV] = x3m
+    state[_U_PREV2] = u_prev
+    state[_U_PREV] = u
+    state[_STARTED] = 1.0
+    state[_LAST_Z] = z
+    state[_LAST_OPENING] = u
+    return command
+
+
 class Guan2008AdaptiveSlidingLaw(ProjectedAdaptiveLaw[Guan2008Params]):
     """Guan & Pan (2008) adaptive sliding mode position control of a valve-driven cylinder.
 
@@ -336,7 +481,8 @@ class Guan2008AdaptiveSlidingLaw(ProjectedAdaptiveLaw[Guan2008Params]):
        (``valve_inverse_hz``): command = u + 2 zeta/wn du/dt + 1/wn^2 d2u/dt2 with
        backward differences of the requested opening, clipped to +-10 V.
 
-    Plain floats only; no allocation of arrays per call.
+    The tick is a kernel (``eh_msgs_util.jit``): compiled by numba where it is
+    installed, this Python source otherwise, the same floats bit for bit.
     """
 
     name = "guan2008_asmc"
@@ -355,46 +501,55 @@ class Guan2008AdaptiveSlidingLaw(ProjectedAdaptiveLaw[Guan2008Params]):
         self._set_estimate_boxes(derive_theta(**p.physical_nominal()), derive_theta_bounds(p.physical_ranges()))
         rates = (*p.gamma_theta_a, *p.gamma_theta_b, *p.gamma_phi)
         g = [rate if p.adaptation else 0.0 for rate in rates]
-        self._adapt = any(rate > 0.0 for rate in g)
-        self._adapt_saturated = p.adapt_when_saturated
         lam = p.lambda_per_s
-        # the left factors of (24), (26): 3 lam, 3 lam^2, lam^3 (lam^2 = lam * lam, lam^3 = lam^2 * lam)
-        self._lam_factors = (3.0 * lam, 3.0 * (lam * lam), lam * lam * lam)
-        # the signed left factors of the update laws (28)-(30)
-        self._rate_factors = (-g[0], -g[1], -g[2], -g[3], g[4], g[5], g[6], g[7], -g[8], g[9], g[10])
-        self._k = p.robust_gain()
-        self._floor = p.denominator_floor * (self._nominal["theta6"] + self._nominal["theta7"])
-        self._trapezoid = p.integral_rule == "trapezoid"
-        self._use_numerator = p.direction_switch == "numerator"
-        self._half_step = p.prediction == "half_step"
-        self._valve_lag = p.valve_lag_s
-        self._measurement_lag = p.measurement_lag_s
-        self._jerk_from_difference = p.jerk_estimate == "difference"
-        self._invert = p.valve_inverse_hz > 0.0
-        if self._invert:
+        if p.valve_inverse_hz > 0.0:
             wn = 2.0 * math.pi * p.valve_inverse_hz
-            self._tau1 = 2.0 * p.valve_inverse_damping / wn
-            self._tau2 = 1.0 / (wn * wn)
+            tau1, tau2 = 2.0 * p.valve_inverse_damping / wn, 1.0 / (wn * wn)
         else:
-            self._tau1 = self._tau2 = 0.0
-        self._umax = p.command_limit_v
+            tau1 = tau2 = 0.0
+        constants = np.empty(_N_CONSTANTS)
+        # the left factors of (24), (26): 3 lam, 3 lam^2, lam^3 (lam^2 = lam * lam, lam^3 = lam^2 * lam)
+        constants[_LAM_3:_LAM3 + 1] = (3.0 * lam, 3.0 * (lam * lam), lam * lam * lam)
+        # the signed left factors of the update laws (28)-(30)
+        constants[_RATE0:_RATE0 + 11] = (-g[0], -g[1], -g[2], -g[3], g[4], g[5], g[6], g[7], -g[8], g[9], g[10])
+        constants[_K] = p.robust_gain()
+        constants[_FLOOR] = p.denominator_floor * (self._nominal["theta6"] + self._nominal["theta7"])
+        constants[_VALVE_LAG] = p.valve_lag_s
+        constants[_MEASUREMENT_LAG] = p.measurement_lag_s
+        constants[_TAU1] = tau1
+        constants[_TAU2] = tau2
+        constants[_UMAX] = p.command_limit_v
+        self._constants = constants
+        switches = np.zeros(7, dtype=np.bool_)
+        switches[_JERK_FROM_DIFFERENCE] = p.jerk_estimate == "difference"
+        switches[_TRAPEZOID] = p.integral_rule == "trapezoid"
+        switches[_HALF_STEP] = p.prediction == "half_step"
+        switches[_USE_NUMERATOR] = p.direction_switch == "numerator"
+        switches[_INVERT] = p.valve_inverse_hz > 0.0
+        switches[_ADAPT] = any(rate > 0.0 for rate in g)
+        switches[_ADAPT_SATURATED] = p.adapt_when_saturated
+        self._switches = switches
+        self._boxes = np.array([self._lo, self._hi])
 
     # ------------------------------------------------------------------ contract
     def reset(self) -> None:
-        self._th = self._nominal_vector()
-        self._integral = 0.0
-        self._e_prev = 0.0
-        self._x3_prev = 0.0
-        self._u_prev = 0.0
-        self._u_prev2 = 0.0
-        self._started = False
-        #: sliding variable z and requested valve opening of the last tick (diagnostics)
-        self.last_z = 0.0
-        self.last_opening = 0.0
+        self._th = np.array(self._nominal_vector())
+        #: int(e), e, x3 and u of the last tick, u of the one before, whether one ran; z and opening (diagnostics)
+        self._state = np.zeros(8)
 
     def estimate_values(self) -> tuple[float, ...]:
         """theta1..theta9, phi1, phi2 (``ESTIMATE_NAMES``)."""
-        return tuple(self._th)
+        return tuple(self._th.tolist())
+
+    @property
+    def last_z(self) -> float:
+        """The sliding variable z (24) of the last tick."""
+        return float(self._state[_LAST_Z])
+
+    @property
+    def last_opening(self) -> float:
+        """The valve opening the last tick asked for, before any lag inversion."""
+        return float(self._state[_LAST_OPENING])
 
     def update(self, t_s: float, signals: Mapping[str, float], ref: ReferenceSample, dt_s: float) -> float:
         try:
@@ -409,126 +564,8 @@ class Guan2008AdaptiveSlidingLaw(ProjectedAdaptiveLaw[Guan2008Params]):
             raise self._signal_error(signals) from None
         if not (dt_s > 0.0 and math.isfinite(dt_s)):
             raise ValueError(f"{self.name}: dt_s must be finite and > 0, got {dt_s!r}")
-        x3 = x3m
-        xd, vd, ad, jd = ref.xd, ref.xd_dot, ref.xd_ddot, ref.xd_dddot
-
-        if self._started:
-            jerk = (x3m - self._x3_prev) / dt_s if self._jerk_from_difference else jd
-        else:
-            jerk = jd
-        # --- the readings lag the piston by the DAQ filter's delay: predict them over it
-        lag = self._measurement_lag
-        if lag > 0.0:
-            x1 = x1 + lag * (x2 + 0.5 * lag * (x3 + lag * jerk / 3.0))
-            x2 = x2 + lag * (x3 + 0.5 * lag * jerk)
-            x3 = x3 + lag * jerk
-
-        # --- int(e) of eq. (24) up to t_k from the samples e_0..e_k ---------------
-        e_k = x1 - xd
-        if self._started:
-            if self._trapezoid:
-                integral = self._integral + 0.5 * (self._e_prev + e_k) * dt_s
-            else:  # rectangle (forward Euler): I_k = I_{k-1} + e_{k-1} dt
-                integral = self._integral + self._e_prev * dt_s
-        else:
-            integral = 0.0
-
-        # --- evaluate at t_k + H: H = dt/2 is the mean of the zero-order hold -----
-        hh = (0.5 * dt_s if self._half_step else 0.0) + self._valve_lag
-        if hh > 0.0:
-            x1 = x1 + hh * (x2 + 0.5 * hh * (x3 + hh * jerk / 3.0))
-            x2 = x2 + hh * (x3 + 0.5 * hh * jerk)
-            x3 = x3 + hh * jerk
-            xd = xd + hh * (vd + 0.5 * hh * (ad + hh * jd / 3.0))
-            vd = vd + hh * (ad + 0.5 * hh * jd)
-            ad = ad + hh * jd
-            e = x1 - xd
-            zi = integral + 0.5 * (e_k + e) * hh
-        else:
-            e = e_k
-            zi = integral
-
-        # --- sliding surface (24) and a (26) -----------------------------------------
-        lam_3, lam2_3, lam3 = self._lam_factors  # 3 lam, 3 lam^2, lam^3
-        z = (x3 - ad) + lam_3 * (x2 - vd) + lam2_3 * e + lam3 * zi
-        a = lam_3 * x3 + lam2_3 * x2 + lam3 * x1 - jd - lam_3 * ad - lam2_3 * vd - lam3 * xd
-
-        # --- numerator of (27): u1 + u2 + u3 -------------------------------------------
-        th = self._th
-        x1x2 = x1 * x2
-        x1sq = x1 * x1
-        w = x2 * z + 2.0 * x1 * a  # bracket of the phi2 terms in u2 and (30)
-        u1 = x1x2 * z + x1sq * a
-        u2 = (th[0] * x1 + th[1] * x2 + th[2] * x3 + th[3] * x1x2 - th[4] * x1sq * x2
-              - th[9] * a - 0.5 * th[10] * w)
-        u3 = -self._k * z
-        num = u1 + u2 + u3
-
-        # --- s(u) and R1, R2, eqs (4), (7), (8) ------------------------------------------
-        positive = (num >= 0.0) if self._use_numerator else (self._u_prev >= 0.0)
-        if positive:
-            r1 = math.sqrt(ps - p1) if ps > p1 else 0.0
-            r2 = math.sqrt(p2 - pr) if p2 > pr else 0.0
-        else:
-            r1 = math.sqrt(p1 - pr) if p1 > pr else 0.0
-            r2 = math.sqrt(ps - p2) if ps > p2 else 0.0
-
-        # --- u, eq. (27) --------------------------------------------------------------------
-        den = th[5] * r1 + th[6] * r2 + (th[7] * r2 - th[8] * r1) * x1
-        supply = ps - pr
-        floor = self._floor * math.sqrt(supply) if supply > 0.0 else 0.0
-        if den < floor:
-            den = floor
-        if den < 1e-12:
-            den = 1e-12
-        u_raw = num / den
-        if not math.isfinite(u_raw):
+        command = float(_tick(x1, x2, x3m, p1, p2, ps, pr, ref.xd, ref.xd_dot, ref.xd_ddot, ref.xd_dddot, dt_s,
+                              self._constants, self._switches, self._th, self._boxes, self._state))
+        if not math.isfinite(command):
             raise self._signal_error(signals)
-        umax = self._umax
-        u = umax if u_raw > umax else (-umax if u_raw < -umax else u_raw)
-
-        # --- adaptation (28)-(30), projection (23): Euler step clamped to the box ------
-        if self._adapt and (u == u_raw or self._adapt_saturated):
-            g0, g1, g2, g3, g4, g5, g6, g7, g8, g9, g10 = self._rate_factors  # -Gamma1, Gamma2, Gamma3 signs
-            zu = z * u
-            rates = (
-                g0 * z * x1,                    # (28)
-                g1 * z * x2,
-                g2 * z * x3,
-                g3 * z * x1x2,
-                g4 * z * x1sq * x2,
-                g5 * zu * r1,                   # (29)
-                g6 * zu * r2,
-                g7 * zu * r2 * x1,
-                g8 * zu * r1 * x1,
-                g9 * z * a,                     # (30)
-                g10 * z * 0.5 * w,
-            )
-            lo = self._lo
-            hi = self._hi
-            for i in range(11):
-                v = th[i] + dt_s * rates[i]
-                th[i] = hi[i] if v > hi[i] else (lo[i] if v < lo[i] else v)
-
-        # --- optional inversion of the nominal spool lag --------------------------------
-        command = u
-        if self._invert:
-            if self._started:
-                du = (u - self._u_prev) / dt_s
-                ddu = (u - 2.0 * self._u_prev + self._u_prev2) / (dt_s * dt_s)
-            else:
-                du = ddu = 0.0
-                self._u_prev = self._u_prev2 = u
-            command = u + self._tau1 * du + self._tau2 * ddu
-            command = umax if command > umax else (-umax if command < -umax else command)
-
-        # --- commit the state of this tick ------------------------------------------------
-        self._integral = integral
-        self._e_prev = e_k
-        self._x3_prev = x3m
-        self._u_prev2 = self._u_prev
-        self._u_prev = u
-        self._started = True
-        self.last_z = z
-        self.last_opening = u
         return command

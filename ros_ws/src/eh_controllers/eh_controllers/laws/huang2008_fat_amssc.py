@@ -65,6 +65,9 @@ Implementation choices (1 kHz, zero-order hold; all documented in the docs page)
 * Euler steps of the update laws with the s2, s3 of this tick.
 * With GN = c - GV_hat (the paper's choice) GV_hat cancels from x3d and x3dk: the wg
   update (17) runs and is reported, but it does not change the command.
+* The tick is a kernel (``eh_msgs_util.jit``: compiled by numba where it is installed,
+  this Python source otherwise, the same floats bit for bit): in CPython the three
+  weight updates held the in-process pneumatic bench below 50x real time.
 
 Gains on the bench (docs, sec. "Retuning")
 ------------------------------------------
@@ -84,6 +87,9 @@ from dataclasses import dataclass
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+
+from eh_msgs_util.jit import kernel
 from eh_msgs_util.params import check_less, check_within, param, validate_fields
 
 from .base import ControlLaw, LawParameters, ReferenceSample
@@ -192,23 +198,122 @@ class Huang2008Params(LawParameters):
         return super().from_mapping(mapping)
 
 
-def fourier_basis(t_s: float, omega_rad_s: float, n_terms: int) -> tuple[list[float], list[float]]:
-    """(z(t), z'(t)): [1, cos wt, sin wt, cos 2wt, sin 2wt, ...] (n_terms entries) and its time derivative.
-
-    Harmonics by the angle-addition recurrence from one cos/sin pair (plain floats).
-    """
+@kernel
+def fourier_basis_into(t_s: float, omega_rad_s: float, z: np.ndarray, dz: np.ndarray) -> None:
+    """z(t) and z'(t) into ``z``, ``dz`` (their length is the basis size): see :func:`fourier_basis`."""
     wt = omega_rad_s * t_s
     c1 = math.cos(wt)
     s1 = math.sin(wt)
-    z = [1.0]
-    dz = [0.0]
-    c, s = 1.0, 0.0
-    for j in range(1, (n_terms - 1) // 2 + 1):
+    z[0] = 1.0
+    dz[0] = 0.0
+    c = 1.0
+    s = 0.0
+    for j in range(1, (z.shape[0] - 1) // 2 + 1):
         c, s = c * c1 - s * s1, s * c1 + c * s1
         w = j * omega_rad_s
-        z += (c, s)
-        dz += (-w * s, w * c)
-    return z, dz
+        z[2 * j - 1] = c
+        z[2 * j] = s
+        dz[2 * j - 1] = -w * s
+        dz[2 * j] = w * c
+
+
+def fourier_basis(t_s: float, omega_rad_s: float, n_terms: int) -> tuple[list[float], list[float]]:
+    """(z(t), z'(t)): [1, cos wt, sin wt, cos 2wt, sin 2wt, ...] (n_terms entries) and its time derivative.
+
+    Harmonics by the angle-addition recurrence from one cos/sin pair.
+    """
+    z = np.empty(n_terms)
+    dz = np.empty(n_terms)
+    fourier_basis_into(t_s, omega_rad_s, z, dz)
+    return z.tolist(), dz.tolist()
+
+
+# Where the tick kernel finds its constants (``_derive``) and keeps its state.
+_K1, _K2, _K3, _C, _INV_QF, _INV_QG, _INV_Q3, _SIGMA2, _SIGMA3, _NULL, _GAIN, _LO, _HI, _OMEGA = range(14)
+_X3, _S1, _S2, _S3, _U = range(5)
+
+
+@kernel
+def _tick(t_s: float, x1: float, x2: float, xd: float, vd: float, ad: float, jd: float, dt_s: float,
+          constants: np.ndarray, adaptation: bool, estimates: np.ndarray, state: np.ndarray) -> float:
+    """One tick (steps 1-5 of :class:`Huang2008FatAmsscLaw`): the valve input.
+
+    ``estimates`` holds wF, wg, w3 (n entries each), then F_hat, GV_hat, x3du_hat;
+    ``state`` x3, s1, s2, s3, u. Both are updated in place, unless u is not finite:
+    then that u is returned and nothing is changed.
+    """
+    n = (estimates.shape[0] - 3) // 3
+    k1 = constants[_K1]
+    k2 = constants[_K2]
+    k3 = constants[_K3]
+    c = constants[_C]
+    z = np.empty(n)
+    dz = np.empty(n)
+    fourier_basis_into(t_s, constants[_OMEGA], z, dz)
+    f_hat = 0.0
+    g_hat = 0.0
+    x3du_hat = 0.0
+    for i in range(n):
+        f_hat += estimates[i] * z[i]
+        g_hat += estimates[n + i] * z[i]
+        x3du_hat += estimates[2 * n + i] * z[i]
+    x3 = state[_X3]
+
+    # --- surfaces, eqs (3)-(5) ------------------------------------------------------
+    s1 = x1 - xd
+    x2d = vd - k1 * s1
+    s2 = x2 - x2d
+    dx2d = ad - k1 * (x2 - vd)                # x2d' without the acceleration
+    x3d = (-f_hat + dx2d - k2 * s2) / c       # eq. (4c): GN + GV_hat = c
+    s3 = x3 - x3d
+
+    # --- F_hat' = wF'^T z + wF^T z', with this tick's update (17) ---------------------------
+    qf = constants[_INV_QF]
+    sg2 = constants[_SIGMA2]
+    df_hat = 0.0
+    if adaptation:
+        for i in range(n):
+            df_hat += qf * (z[i] * s2 - sg2 * estimates[i]) * z[i] + estimates[i] * dz[i]
+    else:
+        for i in range(n):
+            df_hat += estimates[i] * dz[i]
+
+    # --- control law (6) -----------------------------------------------------------------
+    x3dk = (-df_hat + jd + (k1 + k2) * ad - k1 * k2 * (x2 - vd)) / c
+    u = x3dk - x3du_hat - k3 * s3
+    if not math.isfinite(u):
+        return u
+    null = constants[_NULL]
+    gain = constants[_GAIN]
+    command = null + gain * u
+    if command > constants[_HI]:
+        command = constants[_HI]
+    elif command < constants[_LO]:
+        command = constants[_LO]
+    u_applied = (command - null) / gain
+
+    # --- commit: x3 of the applied u, Euler steps of the update laws (10), (17) --------------
+    state[_X3] = x3 + u_applied * dt_s
+    if adaptation:
+        qg = constants[_INV_QG]
+        q3 = constants[_INV_Q3]
+        sg3 = constants[_SIGMA3]
+        s2x3 = s2 * x3
+        for i in range(n):
+            wfi = estimates[i]
+            wgi = estimates[n + i]
+            w3i = estimates[2 * n + i]
+            estimates[i] = wfi + dt_s * (qf * (z[i] * s2 - sg2 * wfi))                # (17)
+            estimates[n + i] = wgi + dt_s * (qg * (z[i] * s2x3 - sg2 * wgi))          # (17)
+            estimates[2 * n + i] = w3i + dt_s * (q3 * (z[i] * s3 - sg3 * w3i))        # (10)
+    estimates[3 * n] = f_hat
+    estimates[3 * n + 1] = g_hat
+    estimates[3 * n + 2] = x3du_hat
+    state[_S1] = s1
+    state[_S2] = s2
+    state[_S3] = s3
+    state[_U] = u
+    return command
 
 
 def estimate_names(n_terms: int = 7) -> tuple[str, ...]:
@@ -252,33 +357,40 @@ class Huang2008FatAmsscLaw(ControlLaw[Huang2008Params]):
         self.command_name = p.command_name
         self._n = p.fourier_terms
         self.estimate_names = estimate_names(self._n)
-        self._gains = (p.k1_per_s, p.k2_per_s, p.k3_per_s, p.c_gain)
-        self._update_rates = (1.0 / p.q_f, 1.0 / p.q_g, 1.0 / p.q_3, p.sigma_2, p.sigma_3)
-        self._output = (p.valve_null_voltage_v, p.output_gain_v)
+        self._adaptation = p.adaptation
+        self._constants = np.array([
+            p.k1_per_s, p.k2_per_s, p.k3_per_s, p.c_gain, 1.0 / p.q_f, 1.0 / p.q_g, 1.0 / p.q_3,
+            p.sigma_2, p.sigma_3, p.valve_null_voltage_v, p.output_gain_v, p.command_min_v, p.command_max_v,
+            p.basis_frequency_rad_s,
+        ])
 
     # ------------------------------------------------------------------ contract
     def reset(self) -> None:
         p = self.params
-        self._wf = list(p.initial_weights_f)
-        self._wg = list(p.initial_weights_g)
-        self._w3 = list(p.initial_weights_3)
-        self._x3 = 0.0
         z, _ = fourier_basis(0.0, p.basis_frequency_rad_s, self._n)
-        self._f_hat = _dot(self._wf, z)
-        self._g_hat = _dot(self._wg, z)
-        self._x3du_hat = _dot(self._w3, z)
-        #: last tick's surfaces and the requested (unclipped) u, for diagnostics
-        self.last_s = (0.0, 0.0, 0.0)
-        self.last_u = 0.0
+        weights = (p.initial_weights_f, p.initial_weights_g, p.initial_weights_3)
+        self._estimates = np.array([*weights[0], *weights[1], *weights[2], *(_dot(w, z) for w in weights)])
+        #: x3, then the last tick's surfaces and requested (unclipped) u, for diagnostics
+        self._state = np.zeros(5)
 
     def estimate_values(self) -> tuple[float, ...]:
         """The weights wF, wg, w3 and F_hat, GV_hat, x3du_hat of the last tick (:func:`estimate_names`)."""
-        return (*self._wf, *self._wg, *self._w3, self._f_hat, self._g_hat, self._x3du_hat)
+        return tuple(self._estimates.tolist())
 
     @property
     def x3(self) -> float:
         """The controller's third state x3 = int(u dt) (eq. 2)."""
-        return self._x3
+        return float(self._state[_X3])
+
+    @property
+    def last_s(self) -> tuple[float, float, float]:
+        """The last tick's surfaces s1, s2, s3 (eqs 3, 5)."""
+        return float(self._state[_S1]), float(self._state[_S2]), float(self._state[_S3])
+
+    @property
+    def last_u(self) -> float:
+        """The last tick's requested u, before the valve's limits."""
+        return float(self._state[_U])
 
     def update(self, t_s: float, signals: Mapping[str, float], ref: ReferenceSample, dt_s: float) -> float:
         try:
@@ -290,69 +402,10 @@ class Huang2008FatAmsscLaw(ControlLaw[Huang2008Params]):
             raise self._signal_error(signals)
         if not (dt_s > 0.0 and math.isfinite(dt_s)):
             raise ValueError(f"{self.name}: dt_s must be finite and > 0, got {dt_s!r}")
-        p = self.params
-        k1, k2, k3, c = self._gains
-        xd, vd, ad, jd = ref.xd, ref.xd_dot, ref.xd_ddot, ref.xd_dddot
-        z, dz = fourier_basis(t_s, p.basis_frequency_rad_s, self._n)
-        wf, wg, w3 = self._wf, self._wg, self._w3
-        f_hat = g_hat = x3du_hat = 0.0
-        for zi, wfi, wgi, w3i in zip(z, wf, wg, w3):
-            f_hat += wfi * zi
-            g_hat += wgi * zi
-            x3du_hat += w3i * zi
-        x3 = self._x3
-
-        # --- surfaces, eqs (3)-(5) ------------------------------------------------------
-        s1 = x1 - xd
-        x2d = vd - k1 * s1
-        s2 = x2 - x2d
-        dx2d = ad - k1 * (x2 - vd)                # x2d' without the acceleration
-        x3d = (-f_hat + dx2d - k2 * s2) / c       # eq. (4c): GN + GV_hat = c
-        s3 = x3 - x3d
-
-        # --- update laws (10), (17); F_hat' = wF'^T z + wF^T z' -------------------------------
-        # (the weights' Euler steps are taken here and committed after the command)
-        df_hat = 0.0
-        adaptation = p.adaptation
-        if adaptation:
-            qf, qg, q3, sg2, sg3 = self._update_rates
-            s2x3 = s2 * x3
-            new_wf = []
-            new_wg = []
-            new_w3 = []
-            for zi, dzi, wfi, wgi, w3i in zip(z, dz, wf, wg, w3):
-                rfi = qf * (zi * s2 - sg2 * wfi)                            # (17)
-                new_wf.append(wfi + dt_s * rfi)
-                new_wg.append(wgi + dt_s * (qg * (zi * s2x3 - sg2 * wgi)))  # (17)
-                new_w3.append(w3i + dt_s * (q3 * (zi * s3 - sg3 * w3i)))    # (10)
-                df_hat += rfi * zi + wfi * dzi
-        else:
-            for dzi, wfi in zip(dz, wf):
-                df_hat += wfi * dzi
-
-        # --- control law (6) -----------------------------------------------------------------
-        x3dk = (-df_hat + jd + (k1 + k2) * ad - k1 * k2 * (x2 - vd)) / c
-        u = x3dk - x3du_hat - k3 * s3
-        if not math.isfinite(u):
-            raise ValueError(f"{self.name}: the command is not finite (u = {u!r}) for signals {dict(signals)!r}")
-        null, gain = self._output
-        command = null + gain * u
-        lo, hi = self.command_limits
-        if command > hi:
-            command = hi
-        elif command < lo:
-            command = lo
-        u_applied = (command - null) / gain
-
-        # --- commit ---------------------------------------------------------------------------
-        self._x3 = x3 + u_applied * dt_s
-        if adaptation:
-            self._wf, self._wg, self._w3 = new_wf, new_wg, new_w3
-        self._f_hat = f_hat
-        self._g_hat = g_hat
-        self._x3du_hat = x3du_hat
-        self.last_s = (s1, s2, s3)
-        self.last_u = u
+        command = float(_tick(t_s, x1, x2, ref.xd, ref.xd_dot, ref.xd_ddot, ref.xd_dddot, dt_s,
+                              self._constants, self._adaptation, self._estimates, self._state))
+        if not math.isfinite(command):
+            raise ValueError(f"{self.name}: the command is not finite (u = {command!r}) for signals {dict(signals)!r}")
         return command
 
 

@@ -20,9 +20,9 @@ pump_cylinder       Wang et al. 2022 pump-controlled closed circuit
 base                what the three share: parameter class, construction, run-time changes, DAQ
 friction            LuGre seal friction (stiction, Stribeck), shared by the three
 integration         exact second-order lag, sub-step count, generic RK4
-jit                 compiled kernels (numba) with the same Python source as fallback
 timing              the timed runs behind each model's benchmark()
 
 Import the model modules themselves; this package imports none of them, so that
-``eh_plant_sim.instruments`` (which the models use) can import ``models.jit``.
+``eh_plant_sim.instruments`` (which the models use) imports no model. The physics
+are compiled kernels (``eh_msgs_util.jit``: numba, the same Python source as fallback).
 """

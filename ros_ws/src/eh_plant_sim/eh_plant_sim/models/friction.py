@@ -30,7 +30,7 @@ integrator sticks, then jumps when the force passes F_s. That stick-slip is what
 makes an integrating position loop hunt on a real rig, and what a smoothed
 Coulomb term (tanh) cannot do: a tanh creeps at any force.
 
-The functions are kernels (``models.jit``): each plant's right-hand side calls
+The functions are kernels (``eh_msgs_util.jit``): each plant's right-hand side calls
 them at every RK4 stage. ``g`` needs F_c > 0; with ``static_n <= 0`` there is no
 dry friction and the force is viscous only (z stays 0).
 """
@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 
-from .jit import kernel
+from eh_msgs_util.jit import kernel
 
 __all__ = ["lugre", "lugre_static_force", "lugre_rate", "check_lugre_parameters"]
 

@@ -14,7 +14,7 @@
 
 """Pneumatic servo cylinder with a 5/3 proportional valve (Huang & Tsai 2008, WCICA 2008).
 
-Pure Python (no rclpy); the physics of a step is a compiled kernel (``models.jit``).
+Pure Python (no rclpy); the physics of a step is a compiled kernel (``eh_msgs_util.jit``).
 Equation numbers refer to the paper (``shared/seeds/huang_tsai_2008_fat_amssc_pneumatic.txt``);
 the full documentation with the origin of every number is ``docs/plants/pneumatic_cylinder.md``.
 
@@ -125,13 +125,13 @@ import time
 
 import numpy as np
 
+from eh_msgs_util.jit import kernel
 from eh_msgs_util import params as _params
 from eh_msgs_util.params import param
 
 from ..instruments import DerivedChannel, Transducer
 from .base import PlantModel, PlantParameters
 from .friction import check_lugre_parameters, lugre, lugre_rate
-from .jit import kernel
 from .timing import tick_rates, tick_timings
 
 __all__ = [

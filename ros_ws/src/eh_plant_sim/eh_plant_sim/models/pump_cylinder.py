@@ -14,7 +14,7 @@
 
 """Pump-controlled closed-circuit cylinder (Wang et al. 2022, Processes 10:1674).
 
-Pure Python (no rclpy); the physics of a step is a compiled kernel (``models.jit``).
+Pure Python (no rclpy); the physics of a step is a compiled kernel (``eh_msgs_util.jit``).
 Equation numbers refer to the paper
 (``seeds/wang_2022_pump_control_backstepping_deadzone.txt``); the origin of every
 number and every interpretation: ``docs/plants/pump_cylinder.md``.
@@ -114,6 +114,7 @@ import math
 
 import numpy as np
 
+from eh_msgs_util.jit import COMPILED, kernel
 from eh_msgs_util import params as _params
 from eh_msgs_util.params import param
 
@@ -121,7 +122,6 @@ from ..instruments import DerivedChannel, Transducer
 from .base import DAQ_SAMPLE_PERIOD_S, PlantModel, PlantParameters
 from .friction import check_lugre_parameters, lugre, lugre_rate
 from .integration import substep_count
-from .jit import COMPILED, kernel
 from .timing import best_time, tick_rates, tick_timings
 
 __all__ = ["PumpCylinderParams", "PumpCylinderModel", "dead_zone_rpm", "benchmark", "RPM_TO_RAD_S",

@@ -69,7 +69,7 @@ low-pass filter (first-order, analog, before the A/D: ``signal_lowpass_hz``) and
 paper's 12-bit A/D over the transducer's range. ``measure()`` is one DAQ sample: call
 it once per 1 ms tick.
 
-Integration (kernel ``_step``, compiled by ``models.jit`` where numba is installed):
+Integration (kernel ``_step``, compiled by ``eh_msgs_util.jit`` where numba is installed):
 fixed, equal sub-steps of classical RK4 for (x, v, P1, P2, z) inside one ``step``;
 the spool enters exactly at the RK4 stage times. The sub-step is the largest that
 satisfies ``h <= integrator_max_substep_s``, ``h * lambda_h <= 1`` and
@@ -86,13 +86,13 @@ import math
 
 import numpy as np
 
+from eh_msgs_util.jit import COMPILED, kernel
 from eh_msgs_util import params as _params
 from eh_msgs_util.params import param
 
 from ..instruments import Transducer
 from .base import DAQ_SAMPLE_PERIOD_S, PlantModel, PlantParameters
 from .friction import check_lugre_parameters, lugre, lugre_rate
-from .jit import COMPILED, kernel
 from .timing import tick_rates, tick_timings
 
 __all__ = ["ValveCylinderParams", "ValveCylinderModel", "benchmark", "DAQ_SAMPLE_PERIOD_S"]

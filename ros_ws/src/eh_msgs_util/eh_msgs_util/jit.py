@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Compiled plant kernels: numba where it is installed, the same Python source where not.
+"""Compiled kernels: numba where it is installed, the same Python source where not.
 
 A kernel is a plain Python function over floats and float64 arrays, decorated with
 :func:`kernel`. With numba installed it is compiled on first use and cached, so
@@ -20,22 +20,28 @@ later processes load it in a fraction of a second; without numba, or with
 ``EH_BENCH_JIT=0`` in the environment, it stays the Python function it was
 written as. Both run the same source with IEEE double arithmetic in the same
 order (no fast-math, no fused multiply-add), so they give the same results bit
-for bit: the tests run every model both ways and compare.
+for bit: the tests run every kernel both ways and compare.
 
-The cache lives in a per-user directory named after a digest of every kernel
-source of this package (``NUMBA_CACHE_DIR``, unless the user set it): numba checks
-a cached kernel against its own file only, not the kernels it calls from other
-modules (numba issue 1833), so a changed ``friction.py`` would otherwise leave
-stale machine code in the models' caches. A read-only install keeps working too.
+The plant models' physics (``eh_plant_sim.models``) and the adaptive laws' tick
+(``eh_controllers.laws``) are kernels; this module is their one switch and cache.
+
+The cache lives in a per-user directory named after a digest of every source of
+the packages that hold kernels (``NUMBA_CACHE_DIR``, unless the user set it):
+numba checks a cached kernel against its own file only, not the kernels it calls
+from other modules (numba issue 1833), so a changed ``friction.py`` would
+otherwise leave stale machine code in the models' caches. A read-only install
+keeps working too.
 
 Why compiled: a 1 ms tick of the stiff hydraulic plants takes 5 to 50 RK4
 sub-steps (more with seal friction), several microseconds each in CPython, which
-held the in-process loop to a few times real time on a slow machine.
+held the in-process loop to a few times real time on a slow machine; an adaptive
+law's tick in CPython held the in-process pneumatic bench below 50x real time.
 """
 
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -50,15 +56,27 @@ CACHE_DIR_ENV = "NUMBA_CACHE_DIR"
 
 F = TypeVar("F", bound=Callable)
 
-_PACKAGE = Path(__file__).resolve().parents[1]
+#: The packages whose modules hold kernels (found without importing them: this
+#: package is imported by the other two, never the reverse).
+KERNEL_PACKAGES = ("eh_msgs_util", "eh_plant_sim", "eh_controllers")
+
+
+def _package_dirs() -> list[Path]:
+    dirs = []
+    for name in KERNEL_PACKAGES:
+        spec = importlib.util.find_spec(name)
+        if spec is not None and spec.submodule_search_locations:
+            dirs += sorted(Path(location).resolve() for location in spec.submodule_search_locations)
+    return dirs
 
 
 def kernel_sources_digest() -> str:
-    """A digest of every module of the package (kernels import kernels across modules)."""
+    """A digest of every module of the kernel packages (kernels import kernels across modules)."""
     digest = hashlib.sha256()
-    for path in sorted(_PACKAGE.rglob("*.py")):
-        digest.update(path.relative_to(_PACKAGE).as_posix().encode())
-        digest.update(path.read_bytes())
+    for package in _package_dirs():
+        for path in sorted(package.rglob("*.py")):
+            digest.update(f"{package.name}/{path.relative_to(package).as_posix()}".encode())
+            digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
 
 
