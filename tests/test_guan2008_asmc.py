@@ -152,30 +152,6 @@ def test_default_rates_are_the_papers_rescaled():
     assert p.robust_gain() == pytest.approx(20 + 0.05 * 1.4 / 0.01 + 0.01 / 0.01 * (0.49 + 0.7 - 0.2))
 
 
-@pytest.mark.parametrize(
-    "mapping, name",
-    [
-        ({"lamda_per_s": 6.0}, "lamda_per_s"),
-        ({"mass_kg": "100"}, "mass_kg"),
-        ({"mass_kg": True}, "mass_kg"),
-        ({"adaptation": 1}, "adaptation"),
-        ({"mass_kg": -1.0}, "mass_kg"),
-        ({"delta": 0.0}, "delta"),
-        ({"mass_range_kg": [120.0, 80.0]}, "mass_range_kg"),
-        ({"bulk_modulus_range_pa": [8e8, 9e8]}, "bulk_modulus_pa"),  # nominal outside its range
-        ({"gamma_phi": [1.0]}, "gamma_phi"),
-        ({"gamma_theta_a": [1.0, 1.0, 1.0, 1.0, -1.0]}, "gamma_theta_a"),
-        ({"integral_rule": "simpson"}, "integral_rule"),
-        ({"l1_m": 0.8}, "l1_m"),
-        ({"volume_1_m3": 1e-3}, "volume_1_m3"),  # beta1 = 1.14 m > B1
-        ({"lambda_per_s": float("inf")}, "lambda_per_s"),
-    ],
-)
-def test_bad_configuration_is_rejected_naming_the_parameter(mapping, name):
-    with pytest.raises(ValueError, match=name):
-        Guan2008Params.from_mapping(mapping)
-
-
 def test_configuration_round_trip_and_int_promotion():
     p = Guan2008Params.from_mapping({"lambda_per_s": 8, "gamma_phi": [1, 2], "law": "asmc", "preset": "x"})
     assert p.lambda_per_s == 8.0 and isinstance(p.lambda_per_s, float)

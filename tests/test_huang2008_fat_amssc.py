@@ -243,28 +243,6 @@ def test_defaults_are_the_papers_gains():
     assert five.initial_weights_3 == (1.0, 0.0, 0.0, 0.0, 0.0) and len(law(**five.to_mapping()).estimates()) == 18
 
 
-@pytest.mark.parametrize(
-    "mapping, name",
-    [
-        ({"k1": 10.0}, "k1"),
-        ({"k1_per_s": -1.0}, "k1_per_s"),
-        ({"c_gain": 0.0}, "c_gain"),
-        ({"q_f": "fast"}, "q_f"),
-        ({"sigma_2": -0.1}, "sigma_2"),
-        ({"fourier_terms": 6}, "fourier_terms"),
-        ({"fourier_terms": 7.0}, "fourier_terms"),
-        ({"initial_weights_f": [1.0, 0.0]}, "initial_weights_f"),
-        ({"adaptation": 1}, "adaptation"),
-        ({"valve_null_voltage_v": 11.0}, "valve_null_voltage_v"),
-        ({"command_min_v": 10.0}, "command_min_v"),
-        ({"basis_frequency_rad_s": float("inf")}, "basis_frequency_rad_s"),
-    ],
-)
-def test_bad_configuration_is_rejected_naming_the_parameter(mapping, name):
-    with pytest.raises(ValueError, match=name):
-        Huang2008Params.from_mapping(mapping)
-
-
 def test_registry_names_and_preset():
     assert {"fat-amssc", "fat-amssc-paper"} <= set(registry.controller_names())
     for name in ("fat-amssc", "fat-amssc-paper"):

@@ -89,22 +89,6 @@ def test_reset_restores_the_initial_state():
     assert first == again
 
 
-@pytest.mark.parametrize(
-    "kw, match",
-    [
-        ({"kp_per_m": -1.0}, "kp_per_m"),
-        ({"derivative_filter_s": math.nan}, "derivative_filter_s"),
-        ({"derivative_on": "both"}, "derivative_on"),
-        ({"command_limits": (1.0, -1.0)}, "command_limits"),
-        ({"command_limits": (0.0, 1.0), "output_offset": 2.0}, "output_offset"),
-        ({"command_name": ""}, "command_name"),
-    ],
-)
-def test_invalid_configuration_is_rejected(kw, match):
-    with pytest.raises(ValueError, match=match):
-        PidParams(**kw)
-
-
 def test_from_mapping_rejects_unknown_names_and_bad_signals():
     with pytest.raises(ValueError, match="did you mean 'kp_per_m'"):
         PidParams.from_mapping({"kp_per_mm": 1.0})

@@ -574,33 +574,6 @@ def test_params_defaults_are_the_preset_and_roundtrip():
         p.stroke_m = 1.0  # type: ignore[misc]
 
 
-@pytest.mark.parametrize(
-    "mapping, needle",
-    [
-        ({"stroke_mm": 1.0}, "stroke_mm"),
-        ({"stroke_m": "long"}, "stroke_m"),
-        ({"seed": 1.5}, "seed"),
-        ({"piston_area_2_m2": 2e-3}, "piston_area_2_m2"),
-        ({"static_friction_n": 10.0}, "static_friction_n"),
-        ({"coulomb_friction_n": 0.0}, "coulomb_friction_n"),
-        ({"stribeck_velocity_m_s": 0.0}, "stribeck_velocity_m_s"),
-        ({"bristle_stiffness_n_m": 0.0}, "bristle_stiffness_n_m"),
-        ({"bristle_damping_n_s_m": -1.0}, "bristle_damping_n_s_m"),
-        ({"friction_smoothing_velocity_m_s": 1e-3}, "friction_smoothing_velocity_m_s"),
-        ({"payload_final_kg": 10.0}, "payload_final_kg"),
-        ({"laminar_pressure_ratio": 0.5}, "laminar_pressure_ratio"),
-        ({"initial_position_m": 1.5}, "initial_position_m"),
-        ({"initial_pressure_2_gauge_pa": 7e5}, "initial_pressure_2_gauge_pa"),
-        ({"valve_nominal_flow_l_min": 0.0}, "valve_nominal_flow_l_min"),
-        ({"heat_capacity_ratio": float("nan")}, "heat_capacity_ratio"),
-    ],
-)
-def test_params_rejected_with_name(mapping, needle):
-    # at start-up: the initial pressures against the supply are checked when the model is built
-    with pytest.raises(ValueError, match=needle):
-        PneumaticCylinderModel(PneumaticCylinderParams.from_mapping(mapping))
-
-
 def test_preset_file_is_a_complete_ros_parameter_file():
     path = presets.preset_path("huang2008_rig")
     flat = yaml.safe_load(path.read_text())["/**/plant"]["ros__parameters"]

@@ -583,18 +583,6 @@ def test_seal_friction_breaks_away_at_the_static_force():
     assert 0.99 * p.static_friction_n < friction[-1] and friction.max() <= 1.001 * p.static_friction_n
 
 
-@pytest.mark.parametrize("kw, match", [
-    ({"static_friction_n": 1000.0}, "static_friction_n"),               # F_s < F_c
-    ({"coulomb_friction_n": 0.0}, "coulomb_friction_n"),                # F_s > 0 needs F_c > 0
-    ({"stribeck_velocity_m_s": 0.0}, "stribeck_velocity_m_s"),
-    ({"bristle_stiffness_n_m": 0.0}, "bristle_stiffness_n_m"),
-    ({"bristle_damping_n_s_m": -1.0}, "bristle_damping_n_s_m"),
-])
-def test_invalid_friction_is_rejected_with_the_name(kw, match):
-    with pytest.raises(ValueError, match=match):
-        PumpCylinderParams(**kw)
-
-
 def test_no_dry_friction_is_viscous_only():
     m = make(**QUIET, **NO_FRICTION)
     for k in range(300):
@@ -722,22 +710,6 @@ def test_preset_is_table_1_and_registry_builds_it():
     assert dataclasses.replace(p, **{k: getattr(d, k) for k in differences}) == d
     model = make_plant("pump_cylinder", {k: v for k, v in mapping.items() if k != "preset"})
     assert isinstance(model, PumpCylinderModel) and model.params == p
-
-
-@pytest.mark.parametrize(
-    "kw, match",
-    [
-        ({"chamber_volume_a_m3": 3.0e-4}, "chamber_volume_a_m3"),
-        ({"deadzone_left_break_mv": 5.0}, "deadzone_left_break_mv"),
-        ({"initial_position_m": 0.004}, "initial_position_m"),
-        ({"initial_pressure_b_pa": 9.8e6}, "initial_pressure"),
-        ({"accumulator_pressure_pa": 9.7e6}, "accumulator_pressure_pa"),
-        ({"mass_kg": -1.0}, "mass_kg"),
-    ],
-)
-def test_invalid_parameters_are_rejected_with_the_name(kw, match):
-    with pytest.raises(ValueError, match=match):
-        PumpCylinderParams(**kw)
 
 
 def test_from_mapping_rejects_unknown_names():

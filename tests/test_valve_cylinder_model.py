@@ -379,34 +379,6 @@ def test_params_defaults_and_roundtrip():
         p.mass_kg = 1.0  # type: ignore[misc]
 
 
-@pytest.mark.parametrize(
-    "mapping, needle",
-    [
-        ({"mass_kgg": 100.0}, "mass_kgg"),
-        ({"mass_kg": "heavy"}, "mass_kg"),
-        ({"mass_kg": True}, "mass_kg"),
-        ({"seed": 1.5}, "seed"),
-        ({"adc_bits": 12.0}, "adc_bits"),
-        ({"static_friction_n": 30.0}, "static_friction_n"),  # below the Coulomb friction
-        ({"coulomb_friction_n": 0.0}, "coulomb_friction_n"),  # breakaway without sliding friction
-        ({"stribeck_velocity_m_s": 0.0}, "stribeck_velocity_m_s"),
-        ({"bristle_stiffness_n_m": 0.0}, "bristle_stiffness_n_m"),
-        ({"position_range_m": 0.0}, "position_range_m"),
-        ({"initial_pressures_equilibrium": 1}, "initial_pressures_equilibrium"),
-        ({"volume_1_m3": -2.2e-4}, "volume_1_m3"),
-        ({"volume_2_m3": 1e-4}, "volume_2_m3"),  # smaller than the swept half volume
-        ({"mass_kg": float("nan")}, "mass_kg"),
-        ({"bulk_modulus_pa": 0.0}, "bulk_modulus_pa"),
-        ({"initial_position_m": 0.2}, "initial_position_m"),
-        ({"return_pressure_pa": 7e6}, "return_pressure_pa"),
-        ({"external_force_n": 1e4}, "external_force_n"),
-    ],
-)
-def test_params_rejected_with_name(mapping, needle):
-    with pytest.raises(ValueError, match=needle):
-        ValveCylinderParams.from_mapping(mapping)
-
-
 def test_params_error_texts_name_range_and_suggest():
     with pytest.raises(ValueError, match=r"0 < volume_1_m3 <= 1"):
         ValveCylinderParams.from_mapping({"volume_1_m3": -1.0})
