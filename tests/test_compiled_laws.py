@@ -106,3 +106,30 @@ def test_compiled_tick_equals_the_python_source_bit_for_bit(name):
 
 if __name__ == "__main__":  # the uncompiled side, run by the test in a subprocess
     json.dump(trace(sys.argv[1]), sys.stdout)
+
+
+
+WARM_UP = """
+import sys
+from eh_controllers.controller_tick import warm_up
+from eh_controllers.registry import make_law
+from eh_controllers.trajectories import trajectory_from_mapping
+from eh_controllers.laws import guan2008_asmc, huang2008_fat_amssc
+module = {"asmc": guan2008_asmc, "fat-amssc": huang2008_fat_amssc}[sys.argv[1]]
+law = make_law(sys.argv[1])
+before = law.estimate_values()
+assert not module._tick.signatures
+warm_up(law, trajectory_from_mapping({"type": "constant", "value_m": 0.0}))
+print(bool(module._tick.signatures), law.estimate_values() == before)
+"""
+
+
+@pytest.mark.skipif(not jit.COMPILED, reason="kernels not compiled in this process (numba missing or EH_BENCH_JIT=0)")
+@pytest.mark.parametrize("name", sorted(LAWS))
+def test_warm_up_loads_the_compiled_tick_and_leaves_the_law_untouched(name):
+    """What the controller node does at start-up, in a process of its own where nothing has called the tick yet."""
+    import subprocess
+
+    done = subprocess.run([sys.executable, "-c", WARM_UP, name], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["True", "True"]

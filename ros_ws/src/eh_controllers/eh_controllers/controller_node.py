@@ -86,7 +86,7 @@ from eh_msgs_util.realtime import RealtimeSettings, check_cpu_list
 from eh_msgs_util.timebase import ros_duration, TICK_PERIOD_NS, TICK_PERIOD_S
 from eh_msgs_util.type_check import TopicTypeWatch
 
-from .controller_tick import ControllerTick
+from .controller_tick import ControllerTick, warm_up
 from .law_events import LawSchedule, law_events_from_json
 from .registry import controller_names, controller_spec, make_law, tuning_preset
 from .trajectories import trajectory_from_mapping
@@ -155,6 +155,7 @@ class ControllerNode(ParameterNode):
             self._schedule = LawSchedule(self._law, law_events_from_json(settings.events, type(tuned.params)))
         except (TypeError, ValueError) as exc:
             raise ParameterError(str(exc)) from None
+        warm_up(self._law, self._trajectory)
         self._settings = settings
         self._spec = spec
         self._scheduling: dict | None = None

@@ -28,6 +28,7 @@ in-process simulation. No rclpy import.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Iterable, Sequence
 from typing import Any
 
@@ -92,3 +93,18 @@ class ControllerTick:
         command = self.law.update(t_s, signals, ref, TICK_PERIOD_S)
         estimates = self.law.estimate_values() if self.estimate_names else ()
         return command, (ref.xd, ref.xd_dot, ref.xd_ddot, ref.xd_dddot), estimates
+
+
+def warm_up(law: ControlLaw, trajectory: Trajectory) -> None:
+    """Run one tick of a copy of ``law``, so that a compiled tick is loaded now.
+
+    A kernel is compiled (or loaded from its cache) on its first call, which can take
+    seconds on a first run; the run's first tick must not pay for it, least of all in
+    real time (the plant does the same, ``PlantTick.warm_up``). The readings are made
+    up and the copy is dropped: the law itself is untouched.
+    """
+    scratch = copy.deepcopy(law)
+    try:
+        scratch.update(0.0, dict.fromkeys(law.required_signals, 0.0), trajectory.evaluate(0.0), TICK_PERIOD_S)
+    except (ValueError, ArithmeticError):
+        pass  # a law may refuse the made-up readings; the kernel was called all the same
