@@ -286,3 +286,61 @@ def test_recorder_stopped_mid_run_leaves_a_complete_readable_bag(tmp_path, ros_d
     ticks = read_bench_bag(bag).state.ticks
     assert ticks.size == rosbags_counts["/bench/state"] > 0
     assert np.array_equal(ticks, np.arange(ticks.size))
+
+
+#: What any node on the domain may put on the bench's latched description topics.
+HOSTILE_DESCRIPTIONS = {  # and what the recorder logs for each on bench/run_status
+    "[" * 100_000 + "]" * 100_000: "run status: JSON nested deeper than 64 levels",
+    '{"duration_s": ' * 5_000: "run status: JSON nested deeper than 64 levels",
+    "[1, 2]": "run status is not a JSON object: '[1, 2]'",
+    '"finished"': "run status is not a JSON object: '\"finished\"'",
+    "not json": "run status: not valid JSON (Expecting value at offset 0): 'not json'",
+}
+
+
+def test_hostile_descriptions_on_the_latched_topics_are_survived_and_the_run_is_recorded_whole(tmp_path,
+                                                                                                ros_domain_id):
+    """Deeply nested JSON (json.loads would raise RecursionError), a list, a bare string and non-JSON on
+    bench/run_info and bench/run_status, sent to the recorder and the controller before the run: both
+    refuse them and carry on, and the bag holds every tick."""
+    from std_msgs.msg import String
+
+    from eh_bench.bag.bagio import read_bench_bag
+
+    plant_file, controller_file = _parameter_files(tmp_path, 2.0, seed=1, recorder=True)
+    bag = tmp_path / "bag"
+    rclpy.init()
+    node = rclpy.create_node("hostile_publisher")
+    info, status = (node.create_publisher(String, topic, qos.LATCHED_QOS) for topic in (topics.RUN_INFO,
+                                                                                          topics.RUN_STATUS))
+    try:
+        with node_processes([
+            ("recorder", "eh_msgs_util.recorder_node", ["-p", f"output_dir:={bag}"]),
+            ("controller", "eh_controllers.controller_node", ["--params-file", str(controller_file)]),
+        ], tmp_path, ros_domain_id) as procs:
+            deadline = time.monotonic() + 60
+            while status.get_subscription_count() < 2 or info.get_subscription_count() < 1:
+                assert time.monotonic() < deadline, "the recorder and the controller did not subscribe"
+                time.sleep(0.05)
+            # one at a time: a latched topic's readers keep one message
+            for text, refusal in HOSTILE_DESCRIPTIONS.items():
+                count = procs["recorder"].output().count(refusal)
+                info.publish(String(data=text))
+                status.publish(String(data=text))
+                while procs["recorder"].output().count(refusal) == count:
+                    assert time.monotonic() < deadline, procs["recorder"].output()
+                    time.sleep(0.05)
+            with node_processes([("plant", "eh_plant_sim.plant_node", ["--params-file", str(plant_file)])],
+                                tmp_path, ros_domain_id) as plant:
+                procs.update(plant)
+                assert procs["plant"].popen.wait(120) == 0, procs["plant"].output()
+                assert procs["recorder"].popen.wait(60) == 0, procs["recorder"].output()
+                logs = {name: process.output() for name, process in procs.items()}
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+    for name, log in logs.items():
+        assert "Traceback" not in log and "RecursionError" not in log, f"{name}:\n{log}"
+    recording = read_bench_bag(bag)
+    assert np.array_equal(recording.state.ticks, np.arange(2000))
+    assert np.array_equal(recording.command.ticks, np.arange(2000))

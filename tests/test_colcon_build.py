@@ -35,8 +35,8 @@ LAUNCH_FILES = {
 }
 #: test/ of each package, run by `colcon test` (make colcon-test).
 PACKAGE_TESTS = {
-    "eh_msgs_util": ["test_copyright", "test_flake8", "test_pep257", "test_recorder_launch"],
-    "eh_plant_sim": ["test_bench_launch", "test_copyright", "test_flake8", "test_pep257"],
+    "eh_msgs_util": ["test_copyright", "test_flake8", "test_pep257"],
+    "eh_plant_sim": ["test_bench_launch", "test_copyright", "test_flake8", "test_pep257", "test_recorder_launch"],
     "eh_controllers": ["test_copyright", "test_flake8", "test_pep257"],
 }
 # Parameter files the launch files use by default.

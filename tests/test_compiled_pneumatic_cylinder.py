@@ -18,7 +18,7 @@ import pytest
 from eh_msgs_util import jit
 from kernels import uncompiled_trace
 from eh_plant_sim.models.pneumatic_cylinder import PneumaticCylinderModel, PneumaticCylinderParams
-from eh_plant_sim.presets import load_preset
+from eh_plant_sim.presets import PRESETS
 
 DT = 1e-3
 TICKS = 2600
@@ -40,7 +40,7 @@ def command(k: int) -> float:
 
 def trace() -> dict:
     """Every tick's truth and readings as float.hex strings, and the sub-step counts."""
-    mapping = {k: v for k, v in load_preset("huang2008_rig").items() if k not in ("preset", "bench")}
+    mapping = {k: v for k, v in PRESETS.load("huang2008_rig").items() if k not in ("preset", "bench")}
     mapping.update(initial_position_m=0.93, initial_pressure_1_gauge_pa=3.0e5, initial_pressure_2_gauge_pa=3.5e5,
                    initial_valve_voltage_v=5.0)
     model = PneumaticCylinderModel(PneumaticCylinderParams.from_mapping(mapping))

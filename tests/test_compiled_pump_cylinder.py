@@ -23,9 +23,9 @@ HOLDING_V = 1.7734862616952944  # the preset's holding command (238 r/min throug
 def trace() -> dict:
     """The run, as hex floats per tick: truth, readings, sub-step count."""
     from eh_plant_sim.models.pump_cylinder import PumpCylinderModel, PumpCylinderParams
-    from eh_plant_sim.presets import load_preset
+    from eh_plant_sim.presets import PRESETS
 
-    model = PumpCylinderModel(PumpCylinderParams.from_mapping({**load_preset("wang2022_rolling"), "seed": 3}))
+    model = PumpCylinderModel(PumpCylinderParams.from_mapping({**PRESETS.load("wang2022_rolling"), "seed": 3}))
     rows = []
 
     def tick(command: float, dt: float = 1e-3) -> None:

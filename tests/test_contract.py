@@ -5,6 +5,8 @@ import math
 import pytest
 from std_msgs.msg import String
 
+from eh_msgs_util import bounded_json
+from eh_msgs_util.bounded_json import nesting_depth
 from eh_msgs_util.contract import (
     ContractError,
     command_layout,
@@ -79,12 +81,36 @@ def test_layout_refuses_reserved_and_duplicate_names():
 def test_info_is_a_json_object():
     info = {"bench": "valve_cylinder", "signal_names": list(VALVE_SIGNALS)}
     assert decode_info(encode_info(info)) == info
-    with pytest.raises(ContractError, match="not JSON"):
+    with pytest.raises(ContractError, match="not valid JSON"):
         decode_info(String(data="{nope"))
     with pytest.raises(ContractError, match="must be an object"):
         decode_info(String(data="[1, 2]"))
     with pytest.raises(ValueError):
         encode_info({"x": math.nan})
+
+
+def test_a_hostile_description_nested_beyond_the_bound_is_a_contract_error_not_a_recursion_error():
+    """Latched descriptions come from any node on the domain: what a callback catches must be all it gets."""
+    with pytest.raises(ContractError, match="nested deeper than 64"):
+        decode_info(String(data="[" * 100_000 + "]" * 100_000))
+    with pytest.raises(ContractError, match="nested deeper"):
+        decode_info(String(data='{"a": ' * 65 + "1" + "}" * 65))
+    # brackets inside strings are text, and a description at the bound is read
+    assert decode_info(String(data='{"note": "' + "[" * 500 + '"}')) == {"note": "[" * 500}
+    nested = '{"a": ' * 64 + "1" + "}" * 64
+    assert decode_info(String(data=nested))["a"]["a"]
+
+
+def test_bounded_json_counts_brackets_outside_strings_only():
+    assert nesting_depth('{"a": [1, {"b": "]]]]"}]}') == 3
+    assert nesting_depth(r'["\"[[[["]') == 1  # an escaped quote does not end the string
+    assert nesting_depth("{'a': '[[['}", quotes="\"'") == 1
+    value = bounded_json.loads("[" * 64 + "]" * 64)  # at the bound: read
+    for _ in range(63):
+        [value] = value
+    assert value == []
+    with pytest.raises(ValueError, match="nested deeper than 3 levels"):
+        bounded_json.loads("[[[[]]]]", max_depth=3)
 
 
 def test_tick_tracker_counts_gaps_and_completeness():

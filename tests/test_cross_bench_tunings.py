@@ -17,7 +17,7 @@ from eh_bench.bench.compatibility import pairing
 from eh_bench.bench.inprocess import simulate
 from eh_bench.bench.parameter_files import plant_model_parameters
 from eh_bench.bench.scenarios import load_scenario
-from eh_controllers.presets import load_preset
+from eh_controllers.presets import PRESETS
 from eh_controllers.registry import controller_spec, make_law, preset_mapping, tuning_preset
 from eh_plant_sim.registry import PLANTS
 
@@ -80,7 +80,7 @@ def test_each_tuning_is_registered_and_builds_for_its_bench(preset):
     spec = controller_spec(controller)
     assert spec.tunings[bench] == preset != spec.preset
     assert tuning_preset(controller, bench=bench) == preset
-    mapping = load_preset(preset)
+    mapping = PRESETS.load(preset)
     assert mapping["preset"] == preset
     assert mapping["controller"] == controller and mapping["law"] == spec.law
     law = make_law(controller, bench=bench)

@@ -150,6 +150,9 @@ def test_json_round_trip():
     assert events_from_json(text) == events
     with pytest.raises(EventError, match="not valid JSON"):
         events_from_json("[{time_s")
+    # the plant's events parameter is user input: a nesting json.loads would recurse on is refused first
+    with pytest.raises(EventError, match="events: JSON nested deeper than 64 levels"):
+        events_from_json("[" * 100_000 + "]" * 100_000)
 
 
 # --------------------------------------------------------------------------- the schedule

@@ -15,7 +15,8 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-from eh_controllers import presets, registry
+from eh_controllers import registry
+from eh_controllers.presets import PRESETS
 from eh_controllers.laws import ControlLaw, Guan2008AdaptiveSlidingLaw, Guan2008Params, projected_step
 from eh_controllers.laws.guan2008_asmc import (
     ESTIMATE_NAMES,
@@ -306,11 +307,11 @@ def test_registry_names_and_specs():
         registry.make_law("asmc", {"law": "pid"})
     assert registry.make_law("asmc", {"h_gain": 15, "preset": "asmc_guan2008"}).params.h_gain == 15.0
     # a parameter file's values passed back as overrides do not undo asmc-noadapt
-    assert registry.make_law("asmc-noadapt", presets.load_preset("asmc_guan2008")).params.adaptation is False
+    assert registry.make_law("asmc-noadapt", PRESETS.load("asmc_guan2008")).params.adaptation is False
 
 
 def test_preset_is_a_ros2_parameter_file():
-    path = presets.preset_path("asmc_guan2008")
+    path = PRESETS.path("asmc_guan2008")
     doc = yaml.safe_load(path.read_text())
     params = doc["/**/controller"]["ros__parameters"]
     assert params["law"] == "asmc" and params["preset"] == "asmc_guan2008"
@@ -322,7 +323,7 @@ def test_preset_is_a_ros2_parameter_file():
     assert params["controller"] == "asmc" and params["reference"]["type"] == "sine"
     Guan2008Params.from_mapping({k: v for k, v in params.items() if k not in ("controller", "reference")})
     with pytest.raises(ValueError, match="unknown preset"):
-        presets.preset_path("nope")
+        PRESETS.path("nope")
 
 
 # ---------------------------------------------------------------- bench plant, closed loop

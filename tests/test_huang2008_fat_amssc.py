@@ -18,7 +18,8 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-from eh_controllers import presets, registry
+from eh_controllers import registry
+from eh_controllers.presets import PRESETS
 from eh_controllers.laws.base import ControlLaw
 from eh_controllers.laws.huang2008_fat_amssc import (
     PAPER_GAINS,
@@ -259,7 +260,7 @@ def test_registry_names_and_preset():
 
 
 def test_preset_is_a_complete_ros2_parameter_file():
-    path = presets.preset_path("fat_amssc_huang2008")
+    path = PRESETS.path("fat_amssc_huang2008")
     doc = yaml.safe_load(path.read_text())
     flat = doc["/**/controller"]["ros__parameters"]
     assert flat["preset"] == "fat_amssc_huang2008" and flat["law"] == "huang2008_fat_amssc"

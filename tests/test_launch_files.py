@@ -278,6 +278,8 @@ def launch_api(monkeypatch):
     """Install the stand-ins as launch and launch_ros for the launch files loaded in a test."""
     for name, module in _stub_modules().items():
         monkeypatch.setitem(sys.modules, name, module)
+    # the launch files' helpers, imported again against these stand-ins
+    monkeypatch.delitem(sys.modules, "eh_msgs_util.launch_support", raising=False)
 
 
 def _load(path: Path) -> types.ModuleType:
@@ -389,7 +391,7 @@ def test_bench_launch_arguments(launch_api, share_prefix: Path):
     description = _load(share_prefix / "share/eh_plant_sim/launch/bench.launch.py").generate_launch_description()
     arguments = _arguments(description)
     assert list(arguments) == ["plant_preset", "plant_params", "controller_preset", "controller_params",
-                               "namespace", "duration_s", "wait_for_state_subscribers", "use_sim_time",
+                               "duration_s", "wait_for_state_subscribers", "use_sim_time", "namespace",
                                "log_level"]
     assert all(a.description for a in arguments.values())
     context = _Context({})
@@ -476,7 +478,7 @@ def test_bench_launch_rejects_bad_arguments(launch_api, share_prefix: Path):
 
 def test_controller_launch(launch_api, share_prefix: Path):
     description = _load(share_prefix / "share/eh_controllers/launch/controller.launch.py").generate_launch_description()
-    assert list(_arguments(description)) == ["controller_preset", "controller_params", "namespace", "use_sim_time",
+    assert list(_arguments(description)) == ["controller_preset", "controller_params", "use_sim_time", "namespace",
                                              "log_level"]
     [node] = launch(share_prefix / "share/eh_controllers/launch/controller.launch.py",
                     controller_preset="absmc_dz_wang2022", namespace="/rig1")
@@ -491,7 +493,7 @@ def test_recorder_launch(launch_api, share_prefix: Path, tmp_path: Path):
     path = share_prefix / "share/eh_msgs_util/launch/recorder.launch.py"
     description = _load(path).generate_launch_description()
     arguments = _arguments(description)
-    assert list(arguments) == ["output_dir", "namespace", "stop_when_run_finished", "log_level"]
+    assert list(arguments) == ["output_dir", "stop_when_run_finished", "namespace", "log_level"]
     assert arguments["output_dir"].default_value is None  # required
     with pytest.raises(RuntimeError, match="required launch argument 'output_dir'"):
         launch(path)
@@ -499,3 +501,17 @@ def test_recorder_launch(launch_api, share_prefix: Path, tmp_path: Path):
     assert (node.package, node.executable, node.name, node.namespace) == ("eh_msgs_util", "recorder_node",
                                                                           "recorder", "rig1")
     assert node.effective_parameters() == {"output_dir": str(tmp_path / "bag"), "stop_when_run_finished": False}
+
+
+def test_live_launch(launch_api, share_prefix: Path):
+    path = share_prefix / "share/eh_msgs_util/launch/live.launch.py"
+    arguments = _arguments(_load(path).generate_launch_description())
+    assert list(arguments) == ["host", "port", "display_rate_hz", "namespace", "log_level"]
+    [node] = launch(path)
+    assert (node.package, node.executable, node.name, node.namespace) == ("eh_msgs_util", "live_node", "live", "")
+    assert node.effective_parameters() == {"host": "127.0.0.1", "port": 8765, "display_rate_hz": 100.0}
+    [node] = launch(path, namespace="rig1", port="9000", display_rate_hz="50", log_level="debug")
+    assert node.namespace == "rig1" and node.arguments == ["--ros-args", "--log-level", "debug"]
+    assert node.effective_parameters() == {"host": "127.0.0.1", "port": 9000, "display_rate_hz": 50.0}
+    with pytest.raises(ValueError, match="int"):
+        launch(path, port="eighty")

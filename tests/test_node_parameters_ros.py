@@ -35,14 +35,13 @@ from std_msgs.msg import String
 
 from eh_controllers.controller_node import REFERENCE_DESCRIPTION
 from eh_controllers.controller_tick import ControllerTick
-from eh_controllers.presets import load_preset as load_controller_preset
-from eh_controllers.presets import preset_path as controller_preset_path
+from eh_controllers.presets import PRESETS as CONTROLLER_PRESETS
 from eh_controllers.registry import make_law
 from eh_controllers.trajectories import trajectory_from_mapping
 from eh_msgs_util import qos, topics
 from eh_msgs_util.contract import command_layout, decode_info, state_layout
 from eh_msgs_util.timebase import TICK_PERIOD_NS, TICK_PERIOD_S
-from eh_plant_sim.presets import preset_path as plant_preset_path
+from eh_plant_sim.presets import PRESETS as PLANT_PRESETS
 from rosnodes import node_processes, spin_until
 
 from probes import bag_payloads
@@ -121,10 +120,10 @@ def test_a_gain_set_at_run_time_acts_from_the_next_tick_and_is_recorded(tmp_path
                              lambda m: statuses.update((s.name, s.hardware_id) for s in m.status),
                              qos.DIAGNOSTICS_READER_QOS)
     plant = ("plant", "eh_plant_sim.plant_node",
-             ["--params-file", str(plant_preset_path("guan2008_nominal")), "-p", "duration_s:=0.0",
+             ["--params-file", str(PLANT_PRESETS.path("guan2008_nominal")), "-p", "duration_s:=0.0",
               "-p", "wait_for_state_subscribers:=2", "-p", "command_timeout_s:=60.0"])
     controller = ("controller", "eh_controllers.controller_node",
-                  ["--params-file", str(controller_preset_path("asmc_guan2008")),
+                  ["--params-file", str(CONTROLLER_PRESETS.path("asmc_guan2008")),
                    "-p", "wait_for_command_subscribers:=2"])
     try:
         with node_processes([controller, plant], tmp_path, ros_domain_id) as procs:
@@ -164,7 +163,7 @@ def test_a_gain_set_at_run_time_acts_from_the_next_tick_and_is_recorded(tmp_path
 
     [record] = [e for e in events if e.get("node") == "controller"]  # one change, the refused ones none
     assert record["action"] == "set" and record["target"] == "lambda_per_s" and record["reason"] == "parameter"
-    preset = load_controller_preset("asmc_guan2008")
+    preset = CONTROLLER_PRESETS.load("asmc_guan2008")
     assert (record["value"], record["previous"]) == (8.0, preset["lambda_per_s"])
     assert record["stamp_ns"] == change_tick * TICK_PERIOD_NS and record["time_s"] == change_tick * TICK_PERIOD_S
     assert infos[0]["parameters"]["lambda_per_s"] == preset["lambda_per_s"]
@@ -195,7 +194,7 @@ def test_a_gain_set_at_run_time_acts_from_the_next_tick_and_is_recorded(tmp_path
 
 # ------------------------------------------------------- nodes waiting: describe and fuzz
 def _plant_args():
-    return ["--params-file", str(plant_preset_path("guan2008_nominal")), "-p", "start_timeout_s:=3600.0"]
+    return ["--params-file", str(PLANT_PRESETS.path("guan2008_nominal")), "-p", "start_timeout_s:=3600.0"]
 
 
 class TestWaitingNodes:
@@ -207,7 +206,7 @@ class TestWaitingNodes:
         specs = [
             ("plant", "eh_plant_sim.plant_node", _plant_args()),
             ("controller", "eh_controllers.controller_node",
-             ["--params-file", str(controller_preset_path("asmc_guan2008"))]),
+             ["--params-file", str(CONTROLLER_PRESETS.path("asmc_guan2008"))]),
             ("recorder", "eh_msgs_util.recorder_node", ["-p", f"output_dir:={base / 'bag'}"]),
         ]
         probe = Probe("parameter_probe")

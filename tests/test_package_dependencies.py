@@ -114,9 +114,11 @@ def dependency_problems(package_dir: Path) -> list[str]:
     problems = []
     needed_at_run_time: set[str] = set()
     needed_by_tests: set[str] = set()
+    # a test helper beside the tests (test/launch_tests.py) is imported by its bare name
+    test_helpers = {p.stem for p in test_files if p.parent == package_dir / "test"}
     for files_, needed in ((run_files, needed_at_run_time), (test_files, needed_by_tests)):
         for module, importers in sorted(imported_modules(files_).items()):
-            if module == name:
+            if module == name or (needed is needed_by_tests and module in test_helpers):
                 continue
             if module not in ROSDEP_KEYS:
                 problems.append(f"{name}: '{module}' (imported by {', '.join(sorted(importers))}) has no rosdep key "

@@ -17,9 +17,9 @@ import pytest
 import rclpy
 from rclpy.node import Node
 
-from eh_controllers import presets as controller_presets
+from eh_controllers.presets import PRESETS as CONTROLLER_PRESETS
 from eh_msgs_util.parameter_files import ParameterFileError, PresetDirectory, key_applies, read_parameter_file
-from eh_plant_sim import presets as plant_presets
+from eh_plant_sim.presets import PRESETS as PLANT_PRESETS
 
 ROS_OWN = {"use_sim_time", "start_type_description_service"}
 
@@ -109,10 +109,10 @@ def test_the_same_parameters_as_rcl_gives_the_node(tmp_path: Path, namespace: st
 
 
 def test_every_shipped_preset_reads_as_its_node_gets_it(tmp_path: Path):
-    for module in (plant_presets, controller_presets):
-        for name in module.available_presets():
-            path = module.preset_path(name)
-            assert module.read_preset_file(path) == _node_parameters(path, module.NODE_KEY, "rig1"), path
+    for presets in (PLANT_PRESETS, CONTROLLER_PRESETS):
+        for name in presets.available():
+            path = presets.path(name)
+            assert presets.read(path) == _node_parameters(path, presets.node_name, "rig1"), path
 
 
 def test_without_a_node_name_every_section(tmp_path: Path):
@@ -160,8 +160,8 @@ def test_preset_directory(tmp_path: Path):
 
 
 def test_both_presets_modules_use_it():
-    plant = plant_presets.load_preset("guan2008_nominal")
-    controller = controller_presets.load_preset("asmc_guan2008")
+    plant = PLANT_PRESETS.load("guan2008_nominal")
+    controller = CONTROLLER_PRESETS.load("asmc_guan2008")
     assert plant["preset"] == "guan2008_nominal" and plant["bench"] == "valve_cylinder"
     assert controller["law"] == "asmc" and controller["reference.type"] == "sine"
-    assert plant == read_parameter_file(plant_presets.preset_path("guan2008_nominal"), "plant")
+    assert plant == read_parameter_file(PLANT_PRESETS.path("guan2008_nominal"), "plant")

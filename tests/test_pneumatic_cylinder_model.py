@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from eh_plant_sim import presets
+from eh_plant_sim.presets import PRESETS
 from eh_plant_sim.models import pneumatic_cylinder as pc
 from eh_plant_sim.models.integration import second_order_lag_transition
 from eh_plant_sim.models.pneumatic_cylinder import (
@@ -304,7 +304,7 @@ def test_full_command_drives_to_an_end_stop_and_pins_there(u, end):
 
 def test_fuzz_never_nan_and_stays_physical():
     """Seeded random and extreme commands (incl. NaN, inf), odd tick lengths, from the homing state."""
-    p = PneumaticCylinderParams.from_mapping(presets.load_preset("huang2008_rig"))
+    p = PneumaticCylinderParams.from_mapping(PRESETS.load("huang2008_rig"))
     m = PneumaticCylinderModel(p)
     rng = np.random.default_rng(2008)
     lo_p, hi_p = p.pressure_floor_pa, p.supply_pressure_pa
@@ -566,7 +566,7 @@ def test_params_defaults_are_the_preset_and_roundtrip():
     assert (p.piston_area_1_m2, p.piston_area_2_m2, p.stroke_m) == (1.2566e-3, 1.0556e-3, 1.0)
     assert p.supply_pressure_pa == PS_ABS and p.valve_nominal_flow_l_min == 700.0
     # the defaults are the paper's and the catalogues' values; the rig differs where its docs say
-    rig = PneumaticCylinderParams.from_mapping(presets.load_preset("huang2008_rig"))
+    rig = PneumaticCylinderParams.from_mapping(PRESETS.load("huang2008_rig"))
     assert dataclasses.replace(rig, **{k: getattr(p, k) for k in plant_spec("pneumatic_cylinder").rig_differences}) == p
     assert PneumaticCylinderParams.from_mapping(p.to_mapping()) == p
     assert PneumaticCylinderParams.from_mapping({"stroke_m": 2}).stroke_m == 2.0
@@ -575,7 +575,7 @@ def test_params_defaults_are_the_preset_and_roundtrip():
 
 
 def test_preset_file_is_a_complete_ros_parameter_file():
-    path = presets.preset_path("huang2008_rig")
+    path = PRESETS.path("huang2008_rig")
     flat = yaml.safe_load(path.read_text())["/**/plant"]["ros__parameters"]
     fields = {f.name: f for f in dataclasses.fields(PneumaticCylinderParams)}
     assert set(flat) == set(fields) | {"preset", "bench"}
@@ -586,7 +586,7 @@ def test_preset_file_is_a_complete_ros_parameter_file():
 
 
 def test_registry_builds_the_bench():
-    model = make_plant("pneumatic_cylinder", presets.load_preset("huang2008_rig"))
+    model = make_plant("pneumatic_cylinder", PRESETS.load("huang2008_rig"))
     datasheet = PneumaticCylinderParams()
     differences = {k: getattr(datasheet, k) for k in plant_spec("pneumatic_cylinder").rig_differences}
     assert isinstance(model, PneumaticCylinderModel)

@@ -3,8 +3,8 @@ started like ``ros2 run <pkg> <exe> --ros-args --params-file <preset>``, close t
 
 import pytest
 
-from eh_controllers.presets import preset_path as controller_preset_path
-from eh_plant_sim.presets import preset_path as plant_preset_path
+from eh_controllers.presets import PRESETS as CONTROLLER_PRESETS
+from eh_plant_sim.presets import PRESETS as PLANT_PRESETS
 from rosnodes import node_processes
 
 pytestmark = pytest.mark.ros
@@ -19,8 +19,8 @@ BENCHES = [
 
 def _run_presets(tmp_path, ros_domain_id, plant_preset, controller_preset, extra_args=()) -> str:
     """A 0.5 s bench of the two shipped presets with nothing else but ``extra_args``: the plant's log."""
-    plant_args = [*extra_args, "--params-file", str(plant_preset_path(plant_preset)), "-p", "duration_s:=0.5"]
-    controller_args = [*extra_args, "--params-file", str(controller_preset_path(controller_preset)),
+    plant_args = [*extra_args, "--params-file", str(PLANT_PRESETS.path(plant_preset)), "-p", "duration_s:=0.5"]
+    controller_args = [*extra_args, "--params-file", str(CONTROLLER_PRESETS.path(controller_preset)),
                        "-p", "use_sim_time:=true"]
     with node_processes(
         [("controller", "eh_controllers.controller_node", controller_args),

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from eh_plant_sim import presets
+from eh_plant_sim.presets import PRESETS
 from eh_plant_sim.models import pump_cylinder as pc
 from eh_plant_sim.models.friction import lugre_static_force
 from eh_plant_sim.models.pump_cylinder import RPM_TO_RAD_S, PumpCylinderModel, PumpCylinderParams, dead_zone_rpm
@@ -170,7 +170,7 @@ def test_slow_reversals_through_pre_sliding_match_the_reference():
 
 def test_rolling_force_disturbance_matches_the_reference():
     """The eccentricity sine at the RK4 stage times, the entry-thickness force held over each tick."""
-    mapping = dict(presets.load_preset("wang2022_rolling"), **QUIET)
+    mapping = dict(PRESETS.load("wang2022_rolling"), **QUIET)
     # a faster, larger eccentricity than the preset's, so that its change within a tick counts
     p = PumpCylinderParams.from_mapping({**mapping, "roll_eccentricity_force_n": 2.0e4, "roll_speed_hz": 7.0,
                                          "roll_eccentricity_phase_rad": 0.3})
@@ -355,7 +355,7 @@ TIGHT = dict(pump_internal_leakage_m3_s_pa=3.5e-12, pump_external_leakage_m3_s_p
 
 @pytest.mark.parametrize("variant, reached", [("preset", ("makeup",)), ("tight", ("stop", "relief", "makeup"))])
 def test_fuzz_stays_physical(variant, reached):
-    mapping = dict(presets.load_preset("wang2022_rig"))
+    mapping = dict(PRESETS.load("wang2022_rig"))
     if variant == "tight":
         mapping.update(TIGHT)
     p = PumpCylinderParams.from_mapping(mapping)
@@ -598,7 +598,7 @@ ROLLING_KEYS = {"roll_eccentricity_force_n", "roll_speed_hz", "roll_eccentricity
 
 
 def test_rolling_preset_is_the_rig_with_strip_in_the_gap():
-    rig, rolling = presets.load_preset("wang2022_rig"), presets.load_preset("wang2022_rolling")
+    rig, rolling = PRESETS.load("wang2022_rig"), PRESETS.load("wang2022_rolling")
     assert set(rig) == set(rolling)
     differ = {k for k in rig if rig[k] != rolling[k]}
     assert differ == {"preset", "roll_eccentricity_force_n", "entry_thickness_force_std_n"}
@@ -653,7 +653,7 @@ def test_entry_thickness_force_is_its_own_stream_of_the_seed():
 
 
 def test_eccentricity_force_and_a_disturbance_change_while_running():
-    p = PumpCylinderParams.from_mapping(dict(presets.load_preset("wang2022_rolling"), **QUIET))
+    p = PumpCylinderParams.from_mapping(dict(PRESETS.load("wang2022_rolling"), **QUIET))
     m = PumpCylinderModel(p)
     for _ in range(1000):
         m.step(HOLDING_V, 1e-3)
@@ -689,7 +689,7 @@ def test_initial_equilibrium_holds_the_load_at_t0():
 
 
 def test_preset_is_table_1_and_registry_builds_it():
-    mapping = presets.load_preset("wang2022_rig")
+    mapping = PRESETS.load("wang2022_rig")
     p = PumpCylinderParams.from_mapping(mapping)
     assert p.total_volume_m3() == pytest.approx(9.15e-4)
     assert PumpCylinderParams().total_leakage_m3_s_pa() == pytest.approx(9e-11)  # Table 1: Ct = C_ic + C_ec/2 + C_ip + C_ep/2

@@ -18,7 +18,7 @@ from eh_bench.bench.compatibility import pairing
 from eh_bench.bench.parameter_files import plant_model_parameters
 from eh_bench.bench.scenarios import load_scenario, scenario_names
 from eh_controllers.registry import CONTROLLERS, make_law
-from eh_plant_sim import presets
+from eh_plant_sim.presets import PRESETS
 from eh_plant_sim.registry import PLANTS, plant_spec
 
 #: The smallest relative difference that counts as "differs" (the smallest the docs give is
@@ -66,8 +66,8 @@ def _differs(a: float, b: float) -> bool:
 
 
 def _rig_presets():
-    for name in presets.available_presets():
-        mapping = presets.load_preset(name)
+    for name in PRESETS.available():
+        mapping = PRESETS.load(name)
         yield name, mapping["bench"], mapping
 
 

@@ -20,7 +20,7 @@ from eh_plant_sim.events import EventError, EventScheduler, parse_scenario_event
 from eh_plant_sim.faults import FaultLayer
 from eh_plant_sim.models.pneumatic_cylinder import PneumaticCylinderModel, PneumaticCylinderParams
 from eh_plant_sim.models.pump_cylinder import RPM_TO_RAD_S, PumpCylinderModel, PumpCylinderParams
-from eh_plant_sim.presets import load_preset
+from eh_plant_sim.presets import PRESETS
 
 from model_runs import measured_run
 
@@ -28,7 +28,7 @@ DT = 1e-3
 
 
 def preset(cls, name: str, **overrides):
-    mapping = {k: v for k, v in load_preset(name).items() if k != "preset"}
+    mapping = {k: v for k, v in PRESETS.load(name).items() if k != "preset"}
     mapping.update(overrides)
     return cls.from_mapping(mapping)
 

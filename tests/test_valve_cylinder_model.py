@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from eh_plant_sim import presets
+from eh_plant_sim.presets import PRESETS
 from eh_plant_sim.registry import plant_spec
 from eh_plant_sim.instruments import analog_lag_coefficients
 from eh_plant_sim.models.valve_cylinder import ValveCylinderModel, ValveCylinderParams
@@ -272,7 +272,7 @@ def test_acceleration_is_force_balance_derivative_of_velocity():
 
 @pytest.mark.parametrize("preset", ["guan2008_nominal", "guan2008_long_pipes"])
 def test_fuzz_stays_physical(preset):
-    mapping = presets.load_preset(preset)
+    mapping = PRESETS.load(preset)
     p = ValveCylinderParams.from_mapping(mapping)
     m = ValveCylinderModel(p)
     rng = np.random.default_rng(1234)
@@ -531,7 +531,7 @@ def _instrument_errors(n: int = 4000, skip: int = 1000):
     Per channel: the std of (reading - truth) and its lag, the least-squares tau of
     reading(t) ~ truth(t - tau), i.e. of (reading - truth) ~ -tau d(truth)/dt.
     """
-    m = ValveCylinderModel(ValveCylinderParams.from_mapping(presets.load_preset("guan2008_nominal")))
+    m = ValveCylinderModel(ValveCylinderParams.from_mapping(PRESETS.load("guan2008_nominal")))
     readings, truth = np.empty((n, 7)), np.empty((n, 7))
     for k in range(n):
         readings[k] = m.measure_values()
@@ -564,9 +564,9 @@ PIPE_ADDED_LENGTH_M = 1.7 - 0.8
 
 
 def test_presets_load_and_long_pipe_volumes():
-    assert {"guan2008_nominal", "guan2008_long_pipes"} <= set(presets.available_presets())
-    nom = presets.load_preset("guan2008_nominal")
-    lng = presets.load_preset("guan2008_long_pipes")
+    assert {"guan2008_nominal", "guan2008_long_pipes"} <= set(PRESETS.available())
+    nom = PRESETS.load("guan2008_nominal")
+    lng = PRESETS.load("guan2008_long_pipes")
     assert nom["preset"] == "guan2008_nominal" and lng["preset"] == "guan2008_long_pipes"
     pn, pl = ValveCylinderParams.from_mapping(nom), ValveCylinderParams.from_mapping(lng)
     # the defaults are the paper's values: the rig differs from them where its docs say
@@ -581,7 +581,7 @@ def test_presets_load_and_long_pipe_volumes():
 
 @pytest.mark.parametrize("name", ["guan2008_nominal", "guan2008_long_pipes"])
 def test_preset_files_are_complete_ros_parameter_files(name):
-    path = presets.preset_path(name)
+    path = PRESETS.path(name)
     doc = yaml.safe_load(path.read_text())
     flat = doc["/**/plant"]["ros__parameters"]
     fields = {f.name: f for f in dataclasses.fields(ValveCylinderParams)}
@@ -594,6 +594,6 @@ def test_preset_files_are_complete_ros_parameter_files(name):
 
 def test_unknown_preset_lists_available():
     with pytest.raises(ValueError, match="guan2008_nominal"):
-        presets.load_preset("guan2009")
+        PRESETS.load("guan2009")
     with pytest.raises(ValueError, match="available"):
-        presets.preset_path("../config/guan2008_nominal")
+        PRESETS.path("../config/guan2008_nominal")

@@ -12,33 +12,6 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-from glob import glob
+from setuptools import setup
 
-from setuptools import find_packages, setup
-
-PACKAGE = "eh_controllers"
-
-setup(
-    name=PACKAGE,
-    version="0.1.0",
-    packages=find_packages(exclude=["test"]),
-    data_files=[
-        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
-        (f"share/{PACKAGE}", ["package.xml", "LICENSE"]),
-        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
-        (f"share/{PACKAGE}/launch", glob("launch/*.py")),
-    ],
-    install_requires=["setuptools"],
-    zip_safe=False,
-    maintainer="eh-bench maintainers",
-    maintainer_email="maintainers@eh-bench.invalid",
-    description="Servo bench control laws, reference trajectories and the controller node.",
-    license="Apache-2.0",
-    license_files=["LICENSE"],  # the repository's LICENSE (a link to it), also installed to share/<package>
-    extras_require={"test": ["pytest"]},
-    entry_points={
-        "console_scripts": [
-            "controller_node = eh_controllers.controller_node:main",
-        ],
-    },
-)
+setup()

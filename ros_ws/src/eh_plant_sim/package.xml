@@ -23,6 +23,9 @@
   <test_depend>ament_pep257</test_depend>
   <test_depend>launch_testing</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <!-- test/test_recorder_launch.py reads the recorder's bag -->
+  <test_depend>python3-rosbags-pip</test_depend>
+  <test_depend>python3-yaml</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

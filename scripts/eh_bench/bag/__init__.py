@@ -8,5 +8,6 @@ that holds an excitation) for its parts; ``progress`` follows a bag that a recor
 is still writing; ``untrusted_yaml`` reads YAML the bench did not write (a bag's
 metadata, a scenario file).
 
-May import: no other eh_bench subpackage.
+May import: no other eh_bench subpackage, and nothing that needs ROS (of the workspace
+packages only ``eh_msgs_util.bounded_json``, which imports no ROS either).
 """

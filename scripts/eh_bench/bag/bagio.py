@@ -52,6 +52,8 @@ from typing import Any
 import numpy as np
 import yaml
 
+from eh_msgs_util import bounded_json
+
 from .mcap_scan import McapScanner, MessageBatch, gather
 from .untrusted_yaml import NoAliasLoader, yaml_error_line
 
@@ -499,7 +501,7 @@ def _natural_key(path: Path) -> list:
 METADATA_MAX_BYTES = 4 << 20
 #: What one custom_data entry may hold, and how deeply its JSON may nest.
 CUSTOM_DATA_MAX_CHARS = 1 << 20
-JSON_MAX_DEPTH = 64
+JSON_MAX_DEPTH = bounded_json.MAX_DEPTH
 
 
 class _MetadataLoader(NoAliasLoader):
@@ -842,27 +844,15 @@ def custom_data(meta: dict, key: str) -> Any:
     """
     custom = meta.get("custom_data")
     value = custom.get(key) if isinstance(custom, dict) else None
-    if not isinstance(value, str) or len(value) > CUSTOM_DATA_MAX_CHARS or _json_depth(value) > JSON_MAX_DEPTH:
+    if not isinstance(value, str) or len(value) > CUSTOM_DATA_MAX_CHARS or \
+            bounded_json.nesting_depth(value) > JSON_MAX_DEPTH:
         return None
     return _bounded_json(value, value)  # not JSON: the text as it is
 
 
-def _json_depth(text: str) -> int:
-    depth = deepest = 0
-    for char in text:  # strings may hold brackets too; counting them only errs on the safe side
-        if char in "[{":
-            depth += 1
-            deepest = max(deepest, depth)
-        elif char in "]}":
-            depth -= 1
-    return deepest
-
-
 def _bounded_json(text: str, fallback: Any = None) -> Any:
     """``json.loads(text)``, or ``fallback`` if it is not JSON or nests deeper than ``JSON_MAX_DEPTH``."""
-    if _json_depth(text) > JSON_MAX_DEPTH:
-        return fallback
     try:
-        return json.loads(text)
-    except (ValueError, RecursionError):
+        return bounded_json.loads(text, JSON_MAX_DEPTH)
+    except ValueError:
         return fallback

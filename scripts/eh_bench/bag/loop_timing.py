@@ -32,7 +32,7 @@ def _percentiles_us(values: np.ndarray) -> dict[str, float | None]:
     return {"p50_us": float(p50 * 1e6), "p99_us": float(p99 * 1e6), "max_us": float(values.max() * 1e6)}
 
 
-OVERRUN_SKIPPED = 2  # eh_msgs_util.contract.OVERRUN_SKIPPED (this layer imports no ROS package)
+OVERRUN_SKIPPED = 2  # eh_msgs_util.contract.OVERRUN_SKIPPED (this layer imports nothing that needs ROS)
 
 
 def skipped_ticks(timing: SignalTable | None) -> np.ndarray:

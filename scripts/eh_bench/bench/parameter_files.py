@@ -16,14 +16,14 @@ from eh_controllers.law_events import law_events_to_json
 from eh_controllers.registry import controller_spec
 from eh_msgs_util.params import check_field
 from eh_plant_sim.events import bench_vocabulary, events_to_json
-from eh_plant_sim.presets import load_preset as load_plant_preset
+from eh_plant_sim.presets import PRESETS as PLANT_PRESETS
 
 from .scenarios import Scenario
 
 
 def plant_model_parameters(scenario: Scenario, seed: int) -> dict[str, Any]:
     """The plant model's flat parameters: preset, then scenario overrides, then the seed."""
-    preset = load_plant_preset(scenario.plant_preset)
+    preset = PLANT_PRESETS.load(scenario.plant_preset)
     if preset.get("bench", scenario.bench) != scenario.bench:
         raise ValueError(
             f"scenario {scenario.name}: plant preset {scenario.plant_preset!r} is for bench "

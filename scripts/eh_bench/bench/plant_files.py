@@ -19,7 +19,7 @@ from pathlib import Path
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from eh_plant_sim.presets import read_preset_file
+from eh_plant_sim.presets import PRESETS
 from eh_plant_sim.registry import plant_spec
 
 from .scenarios import Scenario
@@ -34,7 +34,7 @@ def read_plant_file(path: str | Path, bench: str | None = None) -> dict[str, Any
     ``bench``: the bench it must be for. Raises ValueError naming the file and what is wrong.
     """
     path = Path(path)
-    mapping = read_preset_file(path)
+    mapping = PRESETS.read(path)
     file_bench = mapping.get("bench")
     if file_bench is None:
         raise ValueError(f"{path}: names no bench (a plant parameter file has 'bench: <bench>')")

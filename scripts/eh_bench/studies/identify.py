@@ -254,18 +254,18 @@ def prepare(rec: BenchRecording, bench: str, *, preset: str | None = None, signa
             base = plant_model_parameters(scenario, scenario.seed)
             source = f"scenario {scenario.name} (preset {scenario.plant_preset} and its plant_overrides)"
     if base is None:
-        from eh_plant_sim.presets import load_preset
+        from eh_plant_sim.presets import PRESETS
 
         name = preset or (rec.plant_info.get("preset") if rec.plant_info.get("preset") else None)
         try:
-            mapping = load_preset(name) if name else None
+            mapping = PRESETS.load(name) if name else None
         except ValueError:
             mapping = None
         if mapping is None or mapping.get("bench", bench) != bench:
             if preset is not None:
                 raise IdentifyError(f"preset {preset!r} is not a preset of {bench}")
             name = DEFAULT_PRESETS[bench]
-            mapping = load_preset(name)
+            mapping = PRESETS.load(name)
         base = {k: v for k, v in mapping.items() if k not in ("preset", "bench")}
         source = f"preset {name}"
         x0 = float(y[0, wanted.index("x_m")]) if "x_m" in wanted and np.isfinite(y[0, wanted.index("x_m")]) else None

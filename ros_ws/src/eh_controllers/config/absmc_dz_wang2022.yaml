@@ -1,7 +1,7 @@
 # Adaptive backstepping sliding mode control + smooth dead-zone inverse of Wang et al.
 # 2022 (Processes 10:1674), sec. 4, eqs (11)-(46), tuned for the bench (pump_cylinder at 1 kHz).
 # ROS 2 parameter file for the controller node (--ros-args --params-file ...), also
-# read by the in-process path via eh_controllers.presets.load_preset("absmc_dz_wang2022").
+# read by the in-process path via eh_controllers.presets.PRESETS.load("absmc_dz_wang2022").
 # The paper gives no gains.
 # Gains: scripts/studies/tune.py tune absmc_dz_wang2022 (docs/tuning.md: the one procedure and budget
 # of every tuning, on rigs drawn apart from the ones eh-bench reproduce scores), rounded

@@ -1,7 +1,7 @@
 # Adaptive sliding mode control of Guan & Pan 2008 (Control Eng. Practice 16:1275),
 # sec. 3.3 eqs (24)-(30), tuned for the bench (valve_cylinder at 1 kHz).
 # ROS 2 parameter file for the controller node (--ros-args --params-file ...), also
-# read by the in-process path via eh_controllers.presets.load_preset("asmc_guan2008").
+# read by the in-process path via eh_controllers.presets.PRESETS.load("asmc_guan2008").
 # Used by the registry names "asmc" (as is), "asmc-noadapt" (adaptation: false) and
 # "asmc-paper" (the paper's lambda and rates, no valve compensation).
 # Gains: scripts/studies/tune.py tune asmc_guan2008 (docs/tuning.md: the one procedure and budget

@@ -5,7 +5,7 @@
 # Not a controller to rank (eh_controllers.registry.TEST_INSTRUMENTS): the instrument
 # of `eh-bench freqresp` and of the scenario guan2008-plant-freqresp (docs/freqresp.md).
 # ROS 2 parameter file for the controller node (--ros-args --params-file ...), also
-# read by the in-process path via eh_controllers.presets.load_preset("excitation_guan2008").
+# read by the in-process path via eh_controllers.presets.PRESETS.load("excitation_guan2008").
 /**/controller:
   ros__parameters:
     preset: excitation_guan2008

@@ -5,7 +5,7 @@
 # Not a controller to rank (eh_controllers.registry.TEST_INSTRUMENTS): the instrument
 # of `eh-bench freqresp` and of the scenario wang2022-plant-freqresp (docs/freqresp.md).
 # ROS 2 parameter file for the controller node (--ros-args --params-file ...), also
-# read by the in-process path via eh_controllers.presets.load_preset("excitation_wang2022").
+# read by the in-process path via eh_controllers.presets.PRESETS.load("excitation_wang2022").
 /**/controller:
   ros__parameters:
     preset: excitation_wang2022

@@ -3,7 +3,7 @@
 # on the valve_cylinder bench of Guan & Pan 2008 (Control Eng. Practice 16:1275): 4/3
 # servo valve, +-10 V, null 0 V. The law reads x and v only (no pressures).
 # ROS 2 parameter file for the controller node (--ros-args --params-file ...), also
-# read by the in-process path via eh_controllers.presets.load_preset("fat_amssc_guan2008").
+# read by the in-process path via eh_controllers.presets.PRESETS.load("fat_amssc_guan2008").
 # Gains: scripts/studies/tune.py tune fat_amssc_guan2008 (docs/tuning.md: the one procedure and budget
 # of every tuning, on rigs drawn apart from the ones eh-bench reproduce scores), rounded
 # to four digits.

@@ -1,7 +1,7 @@
 # FAT-based adaptive multiple-surface sliding control of Huang & Tsai 2008 (WCICA 2008),
 # sec. III eqs (3)-(6), (10), (17), retuned for the bench (pneumatic_cylinder at 1 kHz).
 # ROS 2 parameter file for the controller node (--ros-args --params-file ...), also
-# read by the in-process path via eh_controllers.presets.load_preset("fat_amssc_huang2008").
+# read by the in-process path via eh_controllers.presets.PRESETS.load("fat_amssc_huang2008").
 # Used by the registry names "fat-amssc" (as is) and "fat-amssc-paper" (the paper's
 # K = [1000, 100, 2], c = 1, Q = 100 I7, sigma = [1, 1] over this file).
 # Gains: scripts/studies/tune.py tune fat_amssc_huang2008 (docs/tuning.md: the one procedure and budget

@@ -4,7 +4,7 @@
 # pump, motor_command_V in +-10 V, motor stopped at 0 V inside the dead-zone
 # (-0.047 .. +0.028 V). The law reads x and v only.
 # ROS 2 parameter file for the controller node (--ros-args --params-file ...), also
-# read by the in-process path via eh_controllers.presets.load_preset("fat_amssc_wang2022").
+# read by the in-process path via eh_controllers.presets.PRESETS.load("fat_amssc_wang2022").
 # Gains: scripts/studies/tune.py tune fat_amssc_wang2022 (docs/tuning.md: the one procedure and budget
 # of every tuning, on rigs drawn apart from the ones eh-bench reproduce scores), rounded
 # to four digits.

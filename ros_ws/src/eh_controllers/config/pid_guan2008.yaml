@@ -3,7 +3,7 @@
 # valve, +-10 V, null 0 V. Not a controller of that paper: the bench's model-free
 # reference point beside its adaptive sliding law (asmc).
 # ROS 2 parameter file for the controller node (--ros-args --params-file ...), also
-# read by the in-process path via eh_controllers.presets.load_preset("pid_guan2008").
+# read by the in-process path via eh_controllers.presets.PRESETS.load("pid_guan2008").
 # Gains: scripts/studies/tune.py tune pid_guan2008 (docs/tuning.md: the one procedure and budget
 # of every tuning, on rigs drawn apart from the ones eh-bench reproduce scores), rounded
 # to four digits.

@@ -3,7 +3,7 @@
 # valve, 0..10 V, mid-position (null) 5 V. Not a controller of that paper: the bench's
 # model-free reference point beside its FAT-based adaptive law (fat-amssc).
 # ROS 2 parameter file for the controller node (--ros-args --params-file ...), also
-# read by the in-process path via eh_controllers.presets.load_preset("pid_huang2008").
+# read by the in-process path via eh_controllers.presets.PRESETS.load("pid_huang2008").
 # Gains: scripts/studies/tune.py tune pid_huang2008 (docs/tuning.md: the one procedure and budget
 # of every tuning, on rigs drawn apart from the ones eh-bench reproduce scores), rounded
 # to four digits.

@@ -2,7 +2,7 @@
 # bench. The law is generic (eh_controllers.laws.pid: reads x_m only; command name and
 # limits come from here), so other benches only need another preset.
 # ROS 2 parameter file for the controller node (--ros-args --params-file ...), also
-# read by the in-process path via eh_controllers.presets.load_preset("pid_wang2022").
+# read by the in-process path via eh_controllers.presets.PRESETS.load("pid_wang2022").
 # The paper gives no gains.
 # Gains: scripts/studies/tune.py tune pid_wang2022 (docs/tuning.md: the one procedure and budget
 # of every tuning, on rigs drawn apart from the ones eh-bench reproduce scores), rounded

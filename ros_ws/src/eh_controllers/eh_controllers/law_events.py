@@ -39,7 +39,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from eh_msgs_util import params as _params
+from eh_msgs_util import bounded_json, params as _params
 from eh_msgs_util.timebase import TICK_PERIOD_S
 
 from .laws.base import ControlLaw, LawParameters
@@ -166,9 +166,9 @@ def law_events_from_json(text: str, params_class: type | None = None) -> tuple[L
     if not isinstance(text, str):
         raise LawEventError(f"events: expected a JSON string, got {type(text).__name__}")
     try:
-        items = json.loads(text) if text.strip() else []
-    except (json.JSONDecodeError, RecursionError) as exc:
-        raise LawEventError(f"events: not valid JSON: {exc}") from None
+        items = bounded_json.loads(text) if text.strip() else []
+    except ValueError as exc:
+        raise LawEventError(f"events: {exc}") from None
     return parse_law_events(items, params_class)
 
 

@@ -216,9 +216,9 @@ def controller_spec(name: str) -> ControllerSpec:
 
 
 def _load_preset(name: str) -> dict[str, Any]:
-    from .presets import load_preset
+    from .presets import PRESETS
 
-    return load_preset(name)
+    return PRESETS.load(name)
 
 
 def preset_mapping(name: str, bench: str | None = None) -> dict[str, Any]:

@@ -35,55 +35,25 @@ bench.launch.py in eh_plant_sim includes this file for its controller.
 """
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
-from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
-from launch_ros.actions import Node
-from launch_ros.parameter_descriptions import ParameterFile, ParameterValue
-from launch_ros.substitutions import FindPackageShare
+from launch.substitutions import LaunchConfiguration
+from launch_ros.parameter_descriptions import ParameterFile
+
+from eh_msgs_util.launch_support import (bench_node, log_level_argument, namespace_argument, parameter_arguments,
+                                         preset_arguments)
 
 PACKAGE = "eh_controllers"
 
 
-def preset_file(package, argument):
-    """``share/<package>/config/<argument's value>.yaml``, as substitutions.
-
-    The ``.yaml`` is concatenated after the join: Jazzy's PathJoinSubstitution
-    joins whole components only.
-    """
-    return [PathJoinSubstitution([FindPackageShare(package), "config", LaunchConfiguration(argument)]), ".yaml"]
-
-
 def generate_launch_description():
-    controller = Node(
-        package=PACKAGE,
-        executable="controller_node",
-        name="controller",
-        namespace=LaunchConfiguration("namespace"),
-        parameters=[
-            ParameterFile(LaunchConfiguration("controller_params")),
-            {"use_sim_time": ParameterValue(LaunchConfiguration("use_sim_time"), value_type=bool)},
-        ],
-        arguments=["--ros-args", "--log-level", LaunchConfiguration("log_level")],
-        output="screen",
-        emulate_tty=True,
+    arguments, parameters = parameter_arguments(
+        ("use_sim_time", "true", bool, "follow /clock published by the plant"),
     )
-    return LaunchDescription(
-        [
-            DeclareLaunchArgument(
-                "controller_preset",
-                default_value="asmc_guan2008",
-                description="controller preset: a name in share/eh_controllers/config/",
-            ),
-            DeclareLaunchArgument(
-                "controller_params",
-                default_value=preset_file(PACKAGE, "controller_preset"),
-                description="the controller's parameter file (default: the controller_preset's file)",
-            ),
-            DeclareLaunchArgument("namespace", default_value="", description="namespace of the bench"),
-            DeclareLaunchArgument(
-                "use_sim_time", default_value="true", description="follow /clock published by the plant"
-            ),
-            DeclareLaunchArgument("log_level", default_value="info", description="ROS log level"),
-            controller,
-        ]
-    )
+    return LaunchDescription([
+        *preset_arguments("controller", PACKAGE, "asmc_guan2008"),
+        *arguments,
+        namespace_argument(),
+        log_level_argument(),
+        # the file first: the arguments after it override it
+        bench_node(PACKAGE, "controller_node", "controller",
+                   [ParameterFile(LaunchConfiguration("controller_params")), parameters]),
+    ])

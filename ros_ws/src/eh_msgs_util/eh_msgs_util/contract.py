@@ -36,6 +36,7 @@ from typing import Any
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
+from . import bounded_json
 from .timebase import ns_to_stamp, stamp_to_ns
 
 TICK_NAME = "tick"
@@ -181,9 +182,10 @@ def decode_info(msg: Any, kind: str = "info") -> dict[str, Any]:
     if not isinstance(msg, String):
         raise ContractError(f"{kind}: expected std_msgs/String, got {type(msg).__name__}")
     try:
-        info = json.loads(msg.data)
-    except json.JSONDecodeError as exc:
-        raise ContractError(f"{kind}: not JSON ({exc.msg} at offset {exc.pos})") from None
+        # bounded: a hostile latched message must give a ContractError, not a RecursionError in a callback
+        info = bounded_json.loads(msg.data)
+    except ValueError as exc:
+        raise ContractError(f"{kind}: {exc}") from None
     if not isinstance(info, dict):
         raise ContractError(f"{kind}: JSON must be an object, got {type(info).__name__}")
     return info

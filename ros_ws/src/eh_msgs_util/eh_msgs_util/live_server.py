@@ -36,10 +36,9 @@ are told to start afresh.
 from __future__ import annotations
 
 import ipaddress
-import json
 from collections.abc import Callable
 
-from . import plot_channel, topics
+from . import bounded_json, plot_channel, topics
 from .timebase import TICK_PERIOD_NS
 
 #: (topic, ROS message type) of every channel served besides ``/bench/plot``.
@@ -209,7 +208,7 @@ class LiveServer:
         from std_msgs.msg import String
 
         try:
-            state = json.loads(deserialize_message(data, String).data).get("state")
+            state = bounded_json.loads(deserialize_message(data, String).data).get("state")
         except (ValueError, AttributeError):
             return
         if state in TERMINAL_STATES:

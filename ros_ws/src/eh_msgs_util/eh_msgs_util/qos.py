@@ -25,51 +25,28 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 SIGNAL_HISTORY_DEPTH = 5000
 
-SIGNAL_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=SIGNAL_HISTORY_DEPTH,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
 
-LATCHED_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=1,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
+def _reliable(depth: int, durability: DurabilityPolicy) -> QoSProfile:
+    """Every bench profile keeps the last ``depth`` samples and is reliable; they differ in depth and durability."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=durability)
 
-CLOCK_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=SIGNAL_HISTORY_DEPTH,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
+
+SIGNAL_QOS = _reliable(SIGNAL_HISTORY_DEPTH, DurabilityPolicy.VOLATILE)
+
+LATCHED_QOS = _reliable(1, DurabilityPolicy.TRANSIENT_LOCAL)
+
+CLOCK_QOS = _reliable(SIGNAL_HISTORY_DEPTH, DurabilityPolicy.VOLATILE)
 
 #: As diagnostic_updater offers ``/diagnostics`` (C++ and Python: ``create_publisher(DiagnosticArray,
 #: "/diagnostics", 1)``): the default profile with a history of one, reliable and volatile.
-DIAGNOSTICS_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=1,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
+DIAGNOSTICS_QOS = _reliable(1, DurabilityPolicy.VOLATILE)
 
 #: For a reader that keeps every status (the recorder): matches DIAGNOSTICS_QOS (depth does
 #: not decide matching) with a deep history. Several nodes publish on ``/diagnostics``, all
 #: into the one instance of a keyless topic, so a reader of depth 1 would drop one of two
 #: statuses that arrive together.
-DIAGNOSTICS_READER_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=100,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
+DIAGNOSTICS_READER_QOS = _reliable(100, DurabilityPolicy.VOLATILE)
 
 #: Every event of a run matters and there are few: keep them all for late joiners too.
-EVENTS_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=1000,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
+EVENTS_QOS = _reliable(1000, DurabilityPolicy.TRANSIENT_LOCAL)

@@ -58,7 +58,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String, UInt64
 
-from . import plot_channel, qos, topics
+from . import bounded_json, plot_channel, qos, topics
 from .bag_writer import BagWriter
 from .cdr import FirstPositionReader, PositionReader, clock_tick
 from .live_server import LiveServer, LiveServerError
@@ -70,20 +70,26 @@ from .realtime import RealtimeSettings, check_cpu_list
 from .tick_tracker import TickTracker
 from .timebase import CLOCK_EVERY_TICKS, TICK_PERIOD_NS, TICK_PERIOD_S
 
-RECORDED_TOPICS = (
-    (topics.STATE, JointState, "sensor_msgs/msg/JointState", qos.SIGNAL_QOS),
-    (topics.COMMAND, JointState, "sensor_msgs/msg/JointState", qos.SIGNAL_QOS),
-    (topics.REFERENCE, JointState, "sensor_msgs/msg/JointState", qos.SIGNAL_QOS),
-    (topics.ESTIMATES, JointState, "sensor_msgs/msg/JointState", qos.SIGNAL_QOS),
-    (topics.TIMING, JointState, "sensor_msgs/msg/JointState", qos.SIGNAL_QOS),
-    (topics.TRUTH, JointState, "sensor_msgs/msg/JointState", qos.SIGNAL_QOS),
-    (topics.DIAGNOSTICS, DiagnosticArray, "diagnostic_msgs/msg/DiagnosticArray", qos.DIAGNOSTICS_QOS),
-    (topics.CLOCK, Clock, "rosgraph_msgs/msg/Clock", qos.CLOCK_QOS),
-    (topics.PLANT_INFO, String, "std_msgs/msg/String", qos.LATCHED_QOS),
-    (topics.CONTROLLER_INFO, String, "std_msgs/msg/String", qos.LATCHED_QOS),
-    (topics.RUN_INFO, String, "std_msgs/msg/String", qos.LATCHED_QOS),
-    (topics.RUN_STATUS, String, "std_msgs/msg/String", qos.LATCHED_QOS),
-    (topics.EVENTS, String, "std_msgs/msg/String", qos.EVENTS_QOS),
+
+def type_name(msg_class: type) -> str:
+    """A message class's ROS type name, as a bag's metadata holds it: ``sensor_msgs/msg/JointState``."""
+    return f"{msg_class.__module__.split('.')[0]}/msg/{msg_class.__name__}"
+
+
+#: The per-tick named vectors, and the latched descriptions of the run.
+SIGNAL_TOPICS = (topics.STATE, topics.COMMAND, topics.REFERENCE, topics.ESTIMATES, topics.TIMING, topics.TRUTH)
+DESCRIPTION_TOPICS = (topics.PLANT_INFO, topics.CONTROLLER_INFO, topics.RUN_INFO, topics.RUN_STATUS)
+#: Every topic of a run: (topic, message class, its type name, the profile the publishers offer).
+RECORDED_TOPICS = tuple(
+    (topic, msg_class, type_name(msg_class), profile)
+    for group, msg_class, profile in (
+        (SIGNAL_TOPICS, JointState, qos.SIGNAL_QOS),
+        ((topics.DIAGNOSTICS,), DiagnosticArray, qos.DIAGNOSTICS_QOS),
+        ((topics.CLOCK,), Clock, qos.CLOCK_QOS),
+        (DESCRIPTION_TOPICS, String, qos.LATCHED_QOS),
+        ((topics.EVENTS,), String, qos.EVENTS_QOS),
+    )
+    for topic in group
 )
 TERMINAL_STATES = ("finished", "aborted", "stopped")
 RECORDER_SUMMARY_KEY = "eh_bench.recorder"
@@ -276,24 +282,13 @@ class RecorderNode(ParameterNode):
 
         serve = self._serving(lambda data: self._live.message(topic, data)) if self._live is not None else None
 
-        if topic == topics.RUN_INFO:
-            def on_run_info(data: bytes) -> None:
-                write(resolved, time.time_ns(), data)
-                self._on_run_info(deserialize_message(data, String).data)
-                if serve is not None:
-                    serve(data)
-            return on_run_info
-
-        if topic == topics.RUN_STATUS:
-            def on_status(data: bytes) -> None:
-                write(resolved, time.time_ns(), data)
-                self._on_status(deserialize_message(data, String).data)
-                if serve is not None:
-                    serve(data)
-            return on_status
+        # the run's description and status also steer the recorder
+        follow = {topics.RUN_INFO: self._on_run_info, topics.RUN_STATUS: self._on_status}.get(topic)
 
         def on_message(data: bytes) -> None:
             write(resolved, time.time_ns(), data)
+            if follow is not None:
+                follow(deserialize_message(data, String).data)
             if serve is not None:
                 serve(data)
         return on_message
@@ -333,17 +328,20 @@ class RecorderNode(ParameterNode):
 
     def _on_run_info(self, text: str) -> None:
         try:
-            duration_s = float(json.loads(text).get("duration_s") or 0.0)
-        except (json.JSONDecodeError, AttributeError, TypeError, ValueError):
+            duration_s = float(bounded_json.loads(text).get("duration_s") or 0.0)
+        except (AttributeError, TypeError, ValueError):
             return
         if duration_s > 0:
             self._expected_last_tick = round(duration_s / TICK_PERIOD_S) - 1
 
     def _on_status(self, text: str) -> None:
         try:
-            status = json.loads(text)
-        except json.JSONDecodeError:
-            self.get_logger().error(f"run status is not JSON: {text[:80]!r}")
+            status = bounded_json.loads(text)
+        except ValueError as exc:
+            self.get_logger().error(f"run status: {exc}: {text[:80]!r}")
+            return
+        if not isinstance(status, dict):
+            self.get_logger().error(f"run status is not a JSON object: {text[:80]!r}")
             return
         if status.get("state") in TERMINAL_STATES:
             self._final_status = status

@@ -34,40 +34,21 @@ Launch arguments:
 """
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
-from launch.substitutions import LaunchConfiguration
-from launch_ros.actions import Node
-from launch_ros.parameter_descriptions import ParameterValue
+
+from eh_msgs_util.launch_support import bench_node, log_level_argument, namespace_argument, parameter_arguments
 
 PACKAGE = "eh_msgs_util"
 
 
 def generate_launch_description():
-    live = Node(
-        package=PACKAGE,
-        executable="live_node",
-        name="live",
-        namespace=LaunchConfiguration("namespace"),
-        parameters=[
-            {
-                "host": ParameterValue(LaunchConfiguration("host"), value_type=str),
-                "port": ParameterValue(LaunchConfiguration("port"), value_type=int),
-                "display_rate_hz": ParameterValue(LaunchConfiguration("display_rate_hz"), value_type=float),
-            }
-        ],
-        arguments=["--ros-args", "--log-level", LaunchConfiguration("log_level")],
-        output="screen",
-        emulate_tty=True,
+    arguments, parameters = parameter_arguments(
+        ("host", "127.0.0.1", str, "address to serve on (127.0.0.1: this machine only)"),
+        ("port", "8765", int, "TCP port of the WebSocket server"),
+        ("display_rate_hz", "100", float, "rate of the per-tick topics and of bench/plot served"),
     )
-    return LaunchDescription(
-        [
-            DeclareLaunchArgument("namespace", default_value="", description="namespace of the bench to serve"),
-            DeclareLaunchArgument("host", default_value="127.0.0.1",
-                                  description="address to serve on (127.0.0.1: this machine only)"),
-            DeclareLaunchArgument("port", default_value="8765", description="TCP port of the WebSocket server"),
-            DeclareLaunchArgument("display_rate_hz", default_value="100",
-                                  description="rate of the per-tick topics and of bench/plot served"),
-            DeclareLaunchArgument("log_level", default_value="info", description="ROS log level"),
-            live,
-        ]
-    )
+    return LaunchDescription([
+        *arguments,
+        namespace_argument("namespace of the bench to serve"),
+        log_level_argument(),
+        bench_node(PACKAGE, "live_node", "live", [parameters]),
+    ])

@@ -30,42 +30,20 @@ Launch arguments:
 """
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
-from launch.substitutions import LaunchConfiguration
-from launch_ros.actions import Node
-from launch_ros.parameter_descriptions import ParameterValue
+
+from eh_msgs_util.launch_support import bench_node, log_level_argument, namespace_argument, parameter_arguments
 
 PACKAGE = "eh_msgs_util"
 
 
 def generate_launch_description():
-    recorder = Node(
-        package=PACKAGE,
-        executable="recorder_node",
-        name="recorder",
-        namespace=LaunchConfiguration("namespace"),
-        parameters=[
-            {
-                "output_dir": ParameterValue(LaunchConfiguration("output_dir"), value_type=str),
-                "stop_when_run_finished": ParameterValue(
-                    LaunchConfiguration("stop_when_run_finished"), value_type=bool
-                ),
-            }
-        ],
-        arguments=["--ros-args", "--log-level", LaunchConfiguration("log_level")],
-        output="screen",
-        emulate_tty=True,
+    arguments, parameters = parameter_arguments(
+        ("output_dir", None, str, "the bag directory to create (must not exist)"),
+        ("stop_when_run_finished", "true", bool, "close the bag and exit once the run is over"),
     )
-    return LaunchDescription(
-        [
-            DeclareLaunchArgument("output_dir", description="the bag directory to create (must not exist)"),
-            DeclareLaunchArgument("namespace", default_value="", description="namespace of the bench to record"),
-            DeclareLaunchArgument(
-                "stop_when_run_finished",
-                default_value="true",
-                description="close the bag and exit once the run is over",
-            ),
-            DeclareLaunchArgument("log_level", default_value="info", description="ROS log level"),
-            recorder,
-        ]
-    )
+    return LaunchDescription([
+        *arguments,
+        namespace_argument("namespace of the bench to record"),
+        log_level_argument(),
+        bench_node(PACKAGE, "recorder_node", "recorder", [parameters]),
+    ])

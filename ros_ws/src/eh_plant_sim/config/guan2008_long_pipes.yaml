@@ -3,7 +3,7 @@
 # Added volume per side: pi/4 * (12.7 mm)^2 * 0.9 m = 1.1400918e-4 m^3 (1/2" hose ID,
 # the bore that also explains the nominal V1, V2; see docs/plants/valve_cylinder.md).
 # ROS 2 parameter file for the plant node (--ros-args --params-file ...), also read
-# by the in-process simulation via eh_plant_sim.presets.load_preset().
+# by the in-process simulation via eh_plant_sim.presets.PRESETS.load().
 # Pressures are gauge. Every number and its origin: docs/plants/valve_cylinder.md.
 # Floats are written with a '.' and a signed exponent so that both YAML 1.1 (PyYAML)
 # and the ROS 2 parser read them as doubles.

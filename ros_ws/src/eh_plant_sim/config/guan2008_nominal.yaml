@@ -1,7 +1,7 @@
 # Guan & Pan 2008 (Control Eng. Practice 16:1275), valve-controlled double-rod
 # cylinder, experiment (a): nominal pipelines (0.8 m valve-cylinder lines).
 # ROS 2 parameter file for the plant node (--ros-args --params-file ...), also read
-# by the in-process simulation via eh_plant_sim.presets.load_preset().
+# by the in-process simulation via eh_plant_sim.presets.PRESETS.load().
 # Pressures are gauge. Every number and its origin: docs/plants/valve_cylinder.md.
 # Floats are written with a '.' and a signed exponent so that both YAML 1.1 (PyYAML)
 # and the ROS 2 parser read them as doubles.

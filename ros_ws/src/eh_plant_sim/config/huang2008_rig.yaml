@@ -3,7 +3,7 @@
 # regulated at 6 bar, Mitutoyo AT115-1000 encoder (5 um) read by a PCL-711B card in a
 # 1 ms ISR, water-tank payload 12 -> 18 kg at 0.5 kg/s, homing P1 = Patm, P2 = PS, x = 0.
 # ROS 2 parameter file for the plant node (--ros-args --params-file ...), also read
-# by the in-process simulation via eh_plant_sim.presets.load_preset().
+# by the in-process simulation via eh_plant_sim.presets.PRESETS.load().
 # Pressures named *_gauge_pa are gauge; all others (and the p1_pa, p2_pa signals) are
 # absolute. Every number and its origin: docs/plants/pneumatic_cylinder.md.
 # Floats are written with a '.' and a signed exponent so that both YAML 1.1 (PyYAML)

@@ -2,7 +2,7 @@
 # battery pole-strip mill AGC: servo motor + fixed-displacement pump + symmetric
 # cylinder, make-up check valves from a low-pressure accumulator, relief valves.
 # ROS 2 parameter file for the plant node (--ros-args --params-file ...), also read
-# by the in-process simulation via eh_plant_sim.presets.load_preset().
+# by the in-process simulation via eh_plant_sim.presets.PRESETS.load().
 # Pressures are absolute. x = 0 is mid-stroke = the paper's working point 82.06 mm.
 # Every number and its origin: docs/plants/pump_cylinder.md.
 # Floats are written with a '.' and a signed exponent so that both YAML 1.1 (PyYAML)

@@ -6,7 +6,7 @@
 # of the paper (docs/plants/pump_cylinder.md, "Rolling-force disturbance"): strip plastic
 # modulus ~5e8 N/m times ~2 um of roll eccentricity and ~1 um std of entry thickness.
 # ROS 2 parameter file for the plant node (--ros-args --params-file ...), also read by
-# the in-process simulation via eh_plant_sim.presets.load_preset().
+# the in-process simulation via eh_plant_sim.presets.PRESETS.load().
 # Pressures are absolute. x = 0 is mid-stroke = the paper's working point 82.06 mm.
 # Floats are written with a '.' and a signed exponent so that both YAML 1.1 (PyYAML)
 # and the ROS 2 parser read them as doubles.

@@ -47,7 +47,8 @@ from dataclasses import dataclass
 from importlib import import_module
 from typing import Any
 
-from eh_msgs_util import params as _params
+from eh_msgs_util import bounded_json, params as _params
+
 from .faults import FAULT_KINDS, FaultLayer, check_fault_value, supports_parameter_changes
 
 __all__ = [
@@ -324,9 +325,9 @@ def events_to_json(events: Iterable[Event]) -> str:
 def events_from_json(text: str, **vocabulary: Any) -> tuple[Event, ...]:
     """Inverse of :func:`events_to_json`; EventError if the text is not a JSON list of events."""
     try:
-        items = json.loads(text) if text.strip() else []
-    except (AttributeError, json.JSONDecodeError) as exc:
-        raise EventError(f"events: not valid JSON: {exc}") from None
+        items = bounded_json.loads(text) if text.strip() else []
+    except (AttributeError, ValueError) as exc:
+        raise EventError(f"events: {exc}") from None
     return parse_events(items, **vocabulary)
 
 
@@ -334,29 +335,6 @@ def events_from_json(text: str, **vocabulary: Any) -> tuple[Event, ...]:
 INJECTION_MAX_CHARS = 4096
 #: Deepest nesting of brackets ``parse_injection`` reads (an event needs two: {..[..]..}).
 INJECTION_MAX_DEPTH = 8
-
-
-def _nesting_depth(text: str) -> int:
-    """Deepest bracket nesting of ``text`` outside quoted strings (a bound, not a parse)."""
-    depth = deepest = 0
-    quote = ""
-    escaped = False
-    for char in text:
-        if quote:
-            if escaped:
-                escaped = False
-            elif char == "\\":
-                escaped = True
-            elif char == quote:
-                quote = ""
-        elif char in "\"'":
-            quote = char
-        elif char in "[{":
-            depth += 1
-            deepest = max(deepest, depth)
-        elif char in "]}":
-            depth -= 1
-    return deepest
 
 
 def _scalar(text: str) -> Any:
@@ -387,7 +365,7 @@ def parse_injection(text: Any) -> dict[str, Any]:
         raise EventError(f"inject: expected a string, got {type(text).__name__}")
     if len(text) > INJECTION_MAX_CHARS:
         raise EventError(f"inject: {len(text)} characters; one event takes at most {INJECTION_MAX_CHARS}")
-    if _nesting_depth(text) > INJECTION_MAX_DEPTH:
+    if bounded_json.nesting_depth(text, quotes="\"'") > INJECTION_MAX_DEPTH:
         raise EventError(f"inject: brackets nested deeper than {INJECTION_MAX_DEPTH}: not an event")
     stripped = text.strip()
     if stripped.startswith("{"):

@@ -163,6 +163,11 @@ def supports_parameter_changes(model: Any) -> bool:
     return callable(getattr(inner, "update_parameters", None))
 
 
+def _of_the_model(name: str) -> Any:
+    """A read-only attribute of the wrapped model, under the same name."""
+    return property(lambda layer: getattr(layer.model, name), doc=f"The model's ``{name}``.")
+
+
 class FaultLayer:
     """A plant model with sensor and actuator faults; the PlantModel interface, see the module docstring."""
 
@@ -179,37 +184,15 @@ class FaultLayer:
         self._clear_state()
 
     # ------------------------------------------------------------- interface
-    @property
-    def bench(self) -> str:
-        return self.model.bench
-
-    @property
-    def signal_names(self) -> tuple[str, ...]:
-        return self.model.signal_names
-
-    @property
-    def command_name(self) -> str:
-        return self.model.command_name
-
-    @property
-    def command_limits(self) -> tuple[float, float]:
-        return self.model.command_limits
-
-    @property
-    def safe_command(self) -> float:
-        return self.model.safe_command
-
-    @property
-    def params(self) -> Any:
-        return self.model.params
-
-    @property
-    def time_s(self) -> float:
-        return self.model.time_s
-
-    @property
-    def truth_names(self) -> tuple[str, ...]:
-        return self.model.truth_names
+    # the model's own, passed through unchanged
+    bench: str = _of_the_model("bench")
+    signal_names: tuple[str, ...] = _of_the_model("signal_names")
+    command_name: str = _of_the_model("command_name")
+    command_limits: tuple[float, float] = _of_the_model("command_limits")
+    safe_command: float = _of_the_model("safe_command")
+    params: Any = _of_the_model("params")
+    time_s: float = _of_the_model("time_s")
+    truth_names: tuple[str, ...] = _of_the_model("truth_names")
 
     def truth_values(self) -> np.ndarray:
         """The model's true state (``truth_names`` order): faults act on readings, never on truth."""

@@ -82,7 +82,6 @@ tick boundary and published on ``bench/events`` with its tick.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import time
 from importlib import import_module
@@ -96,7 +95,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String, UInt64
 
-from eh_msgs_util import qos, topics
+from eh_msgs_util import bounded_json, qos, topics
 from eh_msgs_util.cdr import JointStateCodec, deserialize_joint_state, encode_clock
 from eh_msgs_util.contract import (
     OVERRUN_CAUGHT_UP,
@@ -221,9 +220,9 @@ def _json_list(name: str, text: str) -> list:
     if not text.strip():
         return []
     try:
-        value = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ParameterError(f"{name}: not valid JSON ({exc.msg} at offset {exc.pos})") from None
+        value = bounded_json.loads(text)
+    except ValueError as exc:
+        raise ParameterError(f"{name}: {exc}") from None
     if not isinstance(value, list):
         raise ParameterError(f"{name}: expected a JSON list of events, got {type(value).__name__}")
     return value

@@ -24,30 +24,17 @@ namespace::
         ...
 
 so the plant node takes it with ``--ros-args --params-file`` (also under a
-namespace), and the in-process path reads the same file with :func:`load_preset`,
+namespace), and the in-process path reads the same file with ``PRESETS.load``,
 which returns the flat mapping (``{"preset": ..., "mass_kg": 100.0, ...}``) that
 ``<Params>.from_mapping`` accepts. The file is read by
-:mod:`eh_msgs_util.parameter_files`, as the node reads it; the search order of
-the config directories is that of :class:`eh_msgs_util.parameter_files.PresetDirectory`.
+:mod:`eh_msgs_util.parameter_files` as the node reads it, from the first of the
+config directories in :class:`~eh_msgs_util.parameter_files.PresetDirectory`'s
+search order that holds it.
 """
-
-from __future__ import annotations
 
 from pathlib import Path
 
 from eh_msgs_util.parameter_files import PresetDirectory
 
-__all__ = ["PACKAGE", "NODE_KEY", "config_dirs", "available_presets", "preset_path", "load_preset", "read_preset_file"]
-
-PACKAGE = "eh_plant_sim"
-#: Name of the node the parameter files configure.
-NODE_KEY = "plant"
-
-_PRESETS = PresetDirectory(PACKAGE, NODE_KEY, Path(__file__).resolve().parent.parent / "config")
-
-# The package's front on its presets: PresetDirectory's methods, under the names callers use.
-config_dirs = _PRESETS.config_dirs
-available_presets = _PRESETS.available
-preset_path = _PRESETS.path
-read_preset_file = _PRESETS.read
-load_preset = _PRESETS.load
+#: The package's presets: ``PRESETS.load(name)``, ``.path(name)``, ``.available()``, ``.read(path)``.
+PRESETS = PresetDirectory("eh_plant_sim", "plant", Path(__file__).resolve().parent.parent / "config")

@@ -50,94 +50,35 @@ after the plant's file and override it.
 """
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, IncludeLaunchDescription
-from launch.launch_description_sources import PythonLaunchDescriptionSource
-from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
-from launch_ros.actions import Node
-from launch_ros.parameter_descriptions import ParameterFile, ParameterValue
-from launch_ros.substitutions import FindPackageShare
+from launch.actions import DeclareLaunchArgument
+from launch.substitutions import LaunchConfiguration
+from launch_ros.parameter_descriptions import ParameterFile
+
+from eh_msgs_util.launch_support import (bench_node, include, log_level_argument, namespace_argument,
+                                         parameter_arguments, preset_arguments)
 
 PACKAGE = "eh_plant_sim"
 CONTROLLER_PACKAGE = "eh_controllers"
 
 
-def preset_file(package, argument):
-    """``share/<package>/config/<argument's value>.yaml``, as substitutions.
-
-    The ``.yaml`` is concatenated after the join: Jazzy's PathJoinSubstitution
-    joins whole components only.
-    """
-    return [PathJoinSubstitution([FindPackageShare(package), "config", LaunchConfiguration(argument)]), ".yaml"]
-
-
 def generate_launch_description():
-    namespace = LaunchConfiguration("namespace")
-    log_level = LaunchConfiguration("log_level")
-    plant = Node(
-        package=PACKAGE,
-        executable="plant_node",
-        name="plant",
-        namespace=namespace,
-        parameters=[
-            ParameterFile(LaunchConfiguration("plant_params")),
-            {
-                "duration_s": ParameterValue(LaunchConfiguration("duration_s"), value_type=float),
-                "wait_for_state_subscribers": ParameterValue(
-                    LaunchConfiguration("wait_for_state_subscribers"), value_type=int
-                ),
-            },
-        ],
-        arguments=["--ros-args", "--log-level", log_level],
-        output="screen",
-        emulate_tty=True,
+    arguments, parameters = parameter_arguments(
+        ("duration_s", "0.0", float, "run length in simulated seconds; 0: until stopped"),
+        ("wait_for_state_subscribers", "1", int,
+         "subscribers on bench/state the plant waits for (controller, recorder)"),
     )
-    controller = IncludeLaunchDescription(
-        PythonLaunchDescriptionSource(
-            PathJoinSubstitution([FindPackageShare(CONTROLLER_PACKAGE), "launch", "controller.launch.py"])
+    return LaunchDescription([
+        *preset_arguments("plant", PACKAGE, "guan2008_nominal"),
+        *preset_arguments("controller", CONTROLLER_PACKAGE, "asmc_guan2008"),
+        *arguments,
+        DeclareLaunchArgument(
+            "use_sim_time", default_value="true", description="the controller follows /clock from the plant"
         ),
-        launch_arguments={
-            "controller_params": LaunchConfiguration("controller_params"),
-            "namespace": namespace,
-            "use_sim_time": LaunchConfiguration("use_sim_time"),
-            "log_level": log_level,
-        }.items(),
-    )
-    return LaunchDescription(
-        [
-            DeclareLaunchArgument(
-                "plant_preset",
-                default_value="guan2008_nominal",
-                description="plant preset: a name in share/eh_plant_sim/config/",
-            ),
-            DeclareLaunchArgument(
-                "plant_params",
-                default_value=preset_file(PACKAGE, "plant_preset"),
-                description="the plant's parameter file (default: the plant_preset's file)",
-            ),
-            DeclareLaunchArgument(
-                "controller_preset",
-                default_value="asmc_guan2008",
-                description="controller preset: a name in share/eh_controllers/config/",
-            ),
-            DeclareLaunchArgument(
-                "controller_params",
-                default_value=preset_file(CONTROLLER_PACKAGE, "controller_preset"),
-                description="the controller's parameter file (default: the controller_preset's file)",
-            ),
-            DeclareLaunchArgument("namespace", default_value="", description="namespace of the bench"),
-            DeclareLaunchArgument(
-                "duration_s", default_value="0.0", description="run length in simulated seconds; 0: until stopped"
-            ),
-            DeclareLaunchArgument(
-                "wait_for_state_subscribers",
-                default_value="1",
-                description="subscribers on bench/state the plant waits for (controller, recorder)",
-            ),
-            DeclareLaunchArgument(
-                "use_sim_time", default_value="true", description="the controller follows /clock from the plant"
-            ),
-            DeclareLaunchArgument("log_level", default_value="info", description="ROS log level"),
-            plant,
-            controller,
-        ]
-    )
+        namespace_argument(),
+        log_level_argument(),
+        # the file first: the arguments after it override it
+        bench_node(PACKAGE, "plant_node", "plant", [ParameterFile(LaunchConfiguration("plant_params")), parameters]),
+        include(CONTROLLER_PACKAGE, "controller.launch.py",
+                **{name: LaunchConfiguration(name)
+                   for name in ("controller_params", "namespace", "use_sim_time", "log_level")}),
+    ])

@@ -29,46 +29,30 @@ import time
 import unittest
 
 import pytest
+from launch_tests import TIMEOUT_S  # before launch_testing: skips this module without it
+from launch import LaunchDescription
+import launch_testing.actions
+import launch_testing.asserts
+import launch_testing.markers
+import rclpy
+from sensor_msgs.msg import JointState
 
-pytest.importorskip(
-    "launch_testing", reason="launch_testing is not installed (it comes with a ROS 2 install, not from PyPI)"
-)
-
-from launch import LaunchDescription  # noqa: E402
-from launch.actions import IncludeLaunchDescription  # noqa: E402
-from launch.launch_description_sources import PythonLaunchDescriptionSource  # noqa: E402
-from launch.substitutions import PathJoinSubstitution  # noqa: E402
-from launch_ros.substitutions import FindPackageShare  # noqa: E402
-import launch_testing.actions  # noqa: E402
-import launch_testing.asserts  # noqa: E402
-import launch_testing.markers  # noqa: E402
-import rclpy  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
-
-from eh_msgs_util import qos, topics  # noqa: E402
-from eh_msgs_util.environment import keep_discovery_local  # noqa: E402
+from eh_msgs_util import qos, topics
+from eh_msgs_util.environment import keep_discovery_local
+from eh_msgs_util.launch_support import include
 
 NAMESPACE = "launch_test_bench"
 DURATION_S = 2.0
 TICKS = int(round(DURATION_S * 1000))
 TICK_NS = 1_000_000
-TIMEOUT_S = 120.0
 
 
 @pytest.mark.launch_test
 @launch_testing.markers.keep_alive
 def generate_test_description():
-    bench = IncludeLaunchDescription(
-        PythonLaunchDescriptionSource(
-            PathJoinSubstitution([FindPackageShare("eh_plant_sim"), "launch", "bench.launch.py"])
-        ),
-        launch_arguments={
-            "namespace": NAMESPACE,
-            "duration_s": str(DURATION_S),
-            # the controller and this test's probe: the probe sees the run from tick 0
-            "wait_for_state_subscribers": "2",
-        }.items(),
-    )
+    # waiting for the controller and this test's probe: the probe sees the run from tick 0
+    bench = include("eh_plant_sim", "bench.launch.py", namespace=NAMESPACE, duration_s=str(DURATION_S),
+                    wait_for_state_subscribers="2")
     return LaunchDescription([bench, launch_testing.actions.ReadyToTest()])
 
 

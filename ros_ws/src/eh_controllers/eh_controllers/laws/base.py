@@ -175,8 +175,20 @@ class ControlLaw(Generic[P]):
             "estimate_bounds": {k: [lo, hi] for k, (lo, hi) in self.estimate_bounds().items()},
         }
 
-    # helper for subclasses: a clear error naming the missing or non-finite signals
+    # helpers for subclasses
+    def _position_and_velocity(self, signals: Mapping[str, float]) -> tuple[float, float]:
+        """``x_m`` and ``v_m_s`` as finite floats, or the error naming what is wrong with the readings."""
+        try:
+            x = float(signals["x_m"])
+            v = float(signals["v_m_s"])
+        except (KeyError, TypeError, ValueError):
+            raise self._signal_error(signals) from None
+        if not (math.isfinite(x) and math.isfinite(v)):
+            raise self._signal_error(signals)
+        return x, v
+
     def _signal_error(self, signals: Mapping[str, float]) -> ValueError:
+        """A clear error naming the missing or non-finite signals."""
         missing = [n for n in self.required_signals if n not in signals]
         if missing:
             return ValueError(f"{self.name}: missing signal(s) {missing}; required {list(self.required_signals)}")

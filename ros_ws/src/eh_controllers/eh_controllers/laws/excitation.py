@@ -121,13 +121,7 @@ class ExcitationLaw(ControlLaw[ExcitationParams]):
         return self._value(t_s) if self._value is not None else 0.0
 
     def update(self, t_s: float, signals: Mapping[str, float], ref: ReferenceSample, dt_s: float) -> float:
-        try:
-            x = float(signals["x_m"])
-            v = float(signals["v_m_s"])
-        except (KeyError, TypeError, ValueError):
-            raise self._signal_error(signals) from None
-        if not (math.isfinite(x) and math.isfinite(v)):
-            raise self._signal_error(signals)
+        x, v = self._position_and_velocity(signals)
         p = self.params
         r = self._value(t_s) if self._value is not None else 0.0
         self.last_excitation = r

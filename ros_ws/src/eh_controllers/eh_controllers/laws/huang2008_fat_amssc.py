@@ -393,13 +393,7 @@ class Huang2008FatAmsscLaw(ControlLaw[Huang2008Params]):
         return float(self._state[_U])
 
     def update(self, t_s: float, signals: Mapping[str, float], ref: ReferenceSample, dt_s: float) -> float:
-        try:
-            x1 = float(signals["x_m"])
-            x2 = float(signals["v_m_s"])
-        except (KeyError, TypeError, ValueError):
-            raise self._signal_error(signals) from None
-        if not (math.isfinite(x1) and math.isfinite(x2)):
-            raise self._signal_error(signals)
+        x1, x2 = self._position_and_velocity(signals)
         if not (dt_s > 0.0 and math.isfinite(dt_s)):
             raise ValueError(f"{self.name}: dt_s must be finite and > 0, got {dt_s!r}")
         command = float(_tick(t_s, x1, x2, ref.xd, ref.xd_dot, ref.xd_ddot, ref.xd_dddot, dt_s,

@@ -44,6 +44,7 @@ No rclpy import.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any, Generic, Protocol, Self, TypeVar
 
@@ -166,7 +167,8 @@ class PlantModel(RuntimeParameters, Instrumented, Generic[P]):
     :meth:`_configure_instruments`), ``reset`` (which ends with
     ``instruments.reset(seed)``), ``step``, ``truth_values`` and ``measure_values``.
     ``step`` and the reset of the state are each model's own: the per-tick path
-    calls the model's kernel directly.
+    calls the model's kernel directly, between :meth:`_hold` (the command the
+    actuator holds) and :meth:`_advance_clock`.
     """
 
     #: The bench's name (``eh_plant_sim.registry``).
@@ -183,6 +185,7 @@ class PlantModel(RuntimeParameters, Instrumented, Generic[P]):
     params: P
     instruments: DataAcquisition
     _t: float
+    _u: float
 
     def __init__(self, params: P | None = None) -> None:
         params = _params.instance_of(self.params_class, params)
@@ -212,6 +215,33 @@ class PlantModel(RuntimeParameters, Instrumented, Generic[P]):
     def time_s(self) -> float:
         """Simulated time of the current state."""
         return self._t
+
+    def _reset_clock(self) -> None:
+        """Time back to 0, no step taken yet (``reset``)."""
+        self._t = 0.0
+        self._t_base, self._dt_run, self._n_run = 0.0, 0.0, 0
+        self._substeps_last = 0
+
+    def _hold(self, command: float, dt_s: float) -> tuple[float, float]:
+        """The command ``step`` holds (clamped to command_limits; NaN -> safe_command), and dt_s checked."""
+        dt = float(dt_s)
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise ValueError(f"dt_s must be a positive finite number of seconds, got {dt_s!r}")
+        u = float(command)
+        if u != u:
+            u = self.safe_command
+        lo, hi = self.command_limits
+        u = lo if u < lo else hi if u > hi else u
+        self._u = u
+        return u, dt
+
+    def _advance_clock(self, dt: float) -> None:
+        """Time after a ``step`` of ``dt``: base + count * dt while dt repeats, no drift from summing dt."""
+        if dt == self._dt_run:
+            self._n_run += 1
+        else:
+            self._t_base, self._dt_run, self._n_run = self._t, dt, 1
+        self._t = self._t_base + self._n_run * dt
 
     def truth_values(self) -> np.ndarray:  # pragma: no cover - abstract
         """The true values at ``time_s``, in ``truth_names`` order (a fresh float64 array)."""

@@ -23,6 +23,9 @@
   ``dt`` from a maximum step and a stiffness estimate.
 * :func:`rk4_step`: a generic classical Runge-Kutta step on lists of floats, for
   models where speed is not critical (reference implementation and later plants).
+* :func:`end_stop` and :func:`within`: the hard limits a model applies after each
+  sub-step (the piston at its stops, pressures within their physical bounds); kernels,
+  so that the models' compiled sub-step loops call them compiled.
 """
 
 from __future__ import annotations
@@ -31,7 +34,9 @@ import cmath
 import math
 from collections.abc import Callable, Sequence
 
-__all__ = ["second_order_lag_transition", "substep_count", "rk4_step", "RK4_STABILITY_REAL"]
+from eh_msgs_util.jit import kernel
+
+__all__ = ["second_order_lag_transition", "substep_count", "rk4_step", "end_stop", "within", "RK4_STABILITY_REAL"]
 
 #: Classical RK4 is stable for real eigenvalues h*lambda in [-2.785, 0].
 RK4_STABILITY_REAL = 2.785
@@ -59,6 +64,7 @@ def second_order_lag_transition(omega_n: float, zeta: float, h: float) -> tuple[
     return (g * a, g * sh_over_s, -g * sh_over_s * det, g * (a + sh_over_s * tau))
 
 
+@kernel
 def substep_count(dt: float, max_substep: float, stiffness: float, factor: float, max_count: int = 100000) -> int:
     """Equal sub-steps so that h <= max_substep and h * stiffness <= factor."""
     n = math.ceil(dt / max_substep - 1e-9)
@@ -79,3 +85,27 @@ def rk4_step(f: Callable[[float, Sequence[float]], Sequence[float]], t: float, y
     k3 = f(t + h / 2, [yi + h / 2 * ki for yi, ki in zip(y, k2)])
     k4 = f(t + h, [yi + h * ki for yi, ki in zip(y, k3)])
     return [yi + h / 6 * (a + 2 * b + 2 * c + d) for yi, a, b, c, d in zip(y, k1, k2, k3, k4)]
+
+
+@kernel
+def end_stop(x: float, v: float, low: float, high: float) -> tuple[float, float]:
+    """An inelastic end stop, as an exact clamp: ``x`` held within [low, high], and a velocity into the stop zeroed."""
+    if x > high:
+        x = high
+        if v > 0.0:
+            v = 0.0
+    elif x < low:
+        x = low
+        if v < 0.0:
+            v = 0.0
+    return x, v
+
+
+@kernel
+def within(p: float, low: float, high: float) -> tuple[float, int]:
+    """``p`` clamped to [low, high], and 1 where it was outside (0 where not, NaN included)."""
+    if p < low:
+        return low, 1
+    if p > high:
+        return high, 1
+    return p, 0

@@ -132,6 +132,7 @@ from eh_msgs_util.params import param
 from ..instruments import DerivedChannel, Transducer
 from .base import PlantModel, PlantParameters
 from .friction import check_lugre_parameters, lugre, lugre_rate
+from .integration import end_stop, substep_count, within
 from .timing import tick_rates, tick_timings
 
 __all__ = [
@@ -504,17 +505,10 @@ def _step(y: np.ndarray, c: np.ndarray, target: float, t0: float, dt: float) -> 
     lam_p = _pressure_rate(x, p1, p2, m0, s_abs, c)
     lam_f = lugre_rate(abs(v) + abs(y[_A_LAST]) * dt, c[_FC], c[_FS], c[_VS], c[_SIGMA0], c[_SIGMA1],
                        c[_SIGMA2], 1.0 / m0)
-    n = math.ceil(dt / c[_H_MAX] - 1e-9)
-    n_p = math.ceil(dt * lam_p / STIFFNESS_STEP_FACTOR - 1e-9)
-    n_f = math.ceil(dt * lam_f / FRICTION_STEP_FACTOR - 1e-9)
-    if n_p > n:
-        n = n_p
-    if n_f > n:
-        n = n_f
-    if n > MAX_SUBSTEPS:
-        n = MAX_SUBSTEPS
-    if n < 1:
-        n = 1
+    n = substep_count(dt, c[_H_MAX], lam_p, STIFFNESS_STEP_FACTOR, MAX_SUBSTEPS)
+    m = substep_count(dt, c[_H_MAX], lam_f, FRICTION_STEP_FACTOR, MAX_SUBSTEPS)
+    if m > n:
+        n = m
     h = dt / n
     h2 = 0.5 * h
     h6 = h / 6.0
@@ -553,27 +547,11 @@ def _step(y: np.ndarray, c: np.ndarray, target: float, t0: float, dt: float) -> 
         s, sd = s_end, sd_end
         a_last = k4v
         # inelastic end stops (exact clamp); z is kept: the held piston does not slide
-        if x < 0.0:
-            x = 0.0
-            if v < 0.0:
-                v = 0.0
-        elif x > L:
-            x = L
-            if v > 0.0:
-                v = 0.0
+        x, v = end_stop(x, v, 0.0, L)
         # physical pressures: within [floor, PS]
-        if p1 < pmin:
-            p1 = pmin
-            clamps += 1
-        elif p1 > pmax:
-            p1 = pmax
-            clamps += 1
-        if p2 < pmin:
-            p2 = pmin
-            clamps += 1
-        elif p2 > pmax:
-            p2 = pmax
-            clamps += 1
+        p1, out1 = within(p1, pmin, pmax)
+        p2, out2 = within(p2, pmin, pmax)
+        clamps += out1 + out2
     y[_X], y[_V], y[_P1], y[_P2], y[_Z], y[_S], y[_SD] = x, v, p1, p2, z, s, sd
     y[_A_LAST] = a_last
     y[_CLAMPS] += clamps
@@ -696,9 +674,7 @@ class PneumaticCylinderModel(PlantModel[PneumaticCylinderParams]):
         y[_S] = self._spool_target(p.initial_valve_voltage_v)
         self._y = y
         self._u = p.initial_valve_voltage_v
-        self._t = 0.0
-        self._t_base, self._dt_run, self._n_run = 0.0, 0.0, 0
-        self._substeps_last = 0
+        self._reset_clock()
         self.instruments.reset(p.seed)
 
     def _spool_target(self, u: float) -> float:
@@ -707,22 +683,9 @@ class PneumaticCylinderModel(PlantModel[PneumaticCylinderParams]):
 
     def step(self, command: float, dt_s: float) -> None:
         """Hold ``command`` (V; clamped to command_limits; NaN -> safe_command) for ``dt_s``."""
-        dt = float(dt_s)
-        if not (dt > 0.0 and math.isfinite(dt)):
-            raise ValueError(f"dt_s must be a positive finite number of seconds, got {dt_s!r}")
-        u = float(command)
-        if u != u:
-            u = self.safe_command
-        lo, hi = self.command_limits
-        u = lo if u < lo else hi if u > hi else u
-        self._u = u
+        u, dt = self._hold(command, dt_s)
         self._substeps_last = _step(self._y, self._c, self._spool_target(u), self._t, dt)
-        # time as base + count * dt: no drift from summing dt
-        if dt == self._dt_run:
-            self._n_run += 1
-        else:
-            self._t_base, self._dt_run, self._n_run = self._t, dt, 1
-        self._t = self._t_base + self._n_run * dt
+        self._advance_clock(dt)
 
     # ---------------------------------------------------------------- outputs
     def truth_values(self) -> np.ndarray:

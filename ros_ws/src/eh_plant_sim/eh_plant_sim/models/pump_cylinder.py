@@ -121,7 +121,7 @@ from eh_msgs_util.params import param
 from ..instruments import DerivedChannel, Transducer
 from .base import DAQ_SAMPLE_PERIOD_S, PlantModel, PlantParameters
 from .friction import check_lugre_parameters, lugre, lugre_rate
-from .integration import substep_count
+from .integration import end_stop, substep_count, within
 from .timing import best_time, tick_rates, tick_timings
 
 __all__ = ["PumpCylinderParams", "PumpCylinderModel", "dead_zone_rpm", "benchmark", "RPM_TO_RAD_S",
@@ -169,9 +169,6 @@ def dead_zone_rpm(v_mv: float, br_mv: float, bl_mv: float, mr: float, ml: float)
 
 
 # ------------------------------------------------------------------ kernels
-_substep_count = kernel(substep_count)
-
-
 @kernel
 def _ramp(y, dl):
     """The valves' C1 ramp: 0 (y <= 0), y^2/(2 dl) (0 < y < dl), y - dl/2 (y >= dl)."""
@@ -255,8 +252,8 @@ def _step(s, c, w_set, dt, t0, xi):
     a = _force_balance(x, v, pa, pb, z, d0, c)[0]
     lam_f = lugre_rate(abs(v) + abs(a) * dt, c[_FC], c[_FS], c[_VS], c[_SIGMA0], c[_SIGMA1], c[_SIGMA2],
                        c[_INV_M])
-    n = _substep_count(dt, c[_H_MAX], _hydraulic_rate(x, c), c[_STEP_FACTOR])
-    m = _substep_count(dt, c[_H_MAX], lam_f, c[_FRICTION_FACTOR])
+    n = substep_count(dt, c[_H_MAX], _hydraulic_rate(x, c), c[_STEP_FACTOR])
+    m = substep_count(dt, c[_H_MAX], lam_f, c[_FRICTION_FACTOR])
     if m > n:
         n = m
     h = dt / n
@@ -286,24 +283,11 @@ def _step(s, c, w_set, dt, t0, xi):
         z += h6 * (k1z + 2.0 * (k2z + k3z) + k4z)
         w = w_end
         d0 = d_end
-        # inelastic end stops (exact clamp): the piston is held, the seal keeps its deflection
-        if x > xmax:
-            x = xmax
-            if v > 0.0:
-                v = 0.0
-        elif x < -xmax:
-            x = -xmax
-            if v < 0.0:
-                v = 0.0
+        # inelastic end stops: the piston is held, the seal keeps its deflection
+        x, v = end_stop(x, v, -xmax, xmax)
         # ideal limits beyond the valves' rating
-        if pa < pmin:
-            pa = pmin
-        elif pa > pmax:
-            pa = pmax
-        if pb < pmin:
-            pb = pmin
-        elif pb > pmax:
-            pb = pmax
+        pa, _ = within(pa, pmin, pmax)
+        pb, _ = within(pb, pmin, pmax)
     # entry thickness: first-order Gauss-Markov, exact over the tick
     decay = math.exp(-dt / c[_FH_TAU])
     s[_X], s[_V], s[_PA], s[_PB], s[_W], s[_Z] = x, v, pa, pb, w, z
@@ -600,9 +584,7 @@ class PumpCylinderModel(PlantModel[PumpCylinderParams]):
         self._truth_buffer = np.empty(len(TRUTH_NAMES))
         self._u = self.safe_command
         self._w_set = float(s[_W])
-        self._t = 0.0
-        self._t_base, self._dt_run, self._n_run = 0.0, 0.0, 0
-        self._substeps_last = 0
+        self._reset_clock()
         self._roll_rng = np.random.default_rng([p.seed, _ROLL_STREAM])
         self._draws: list[float] = []
         self._draw_pos = 0
@@ -618,15 +600,7 @@ class PumpCylinderModel(PlantModel[PumpCylinderParams]):
     # --------------------------------------------------------------- dynamics
     def step(self, command: float, dt_s: float) -> None:
         """Hold ``command`` (volts; clamped to command_limits; NaN -> safe_command) for ``dt_s``."""
-        dt = float(dt_s)
-        if not (dt > 0.0 and math.isfinite(dt)):
-            raise ValueError(f"dt_s must be a positive finite number of seconds, got {dt_s!r}")
-        u = float(command)
-        if u != u:
-            u = self.safe_command
-        lo, hi = self.command_limits
-        u = lo if u < lo else hi if u > hi else u
-        self._u = u
+        u, dt = self._hold(command, dt_s)
         self._w_set = self.speed_setpoint_rad_s(u)
         if self._draw_pos >= len(self._draws):  # one draw per tick, made in blocks
             self._draws = self._roll_rng.standard_normal(_DRAW_BLOCK).tolist()
@@ -634,12 +608,7 @@ class PumpCylinderModel(PlantModel[PumpCylinderParams]):
         xi = self._draws[self._draw_pos]
         self._draw_pos += 1
         self._substeps_last = _step(self._s, self._c, self._w_set, dt, self._t, xi)
-        # time = t_base + k*dt while dt repeats (no round-off drift over long runs)
-        if dt == self._dt_run:
-            self._n_run += 1
-        else:
-            self._t_base, self._dt_run, self._n_run = self._t, dt, 1
-        self._t = self._t_base + self._n_run * dt
+        self._advance_clock(dt)
 
     # ---------------------------------------------------------------- outputs
     def truth_values(self) -> np.ndarray:

@@ -93,6 +93,7 @@ from eh_msgs_util.params import param
 from ..instruments import Transducer
 from .base import DAQ_SAMPLE_PERIOD_S, PlantModel, PlantParameters
 from .friction import check_lugre_parameters, lugre, lugre_rate
+from .integration import end_stop, substep_count, within
 from .timing import tick_rates, tick_timings
 
 __all__ = ["ValveCylinderParams", "ValveCylinderModel", "benchmark", "DAQ_SAMPLE_PERIOD_S"]
@@ -306,6 +307,18 @@ def _rhs(c, x, v, p1, p2, z, xe):
 
 
 @kernel
+def _steeper_edge(p, ps, pr, pl2):
+    """The larger slope d(sq)/dd <= 1/sqrt(sqrt(d^2 + pl^2)) of a chamber at ``p``'s two edges (supply, return)."""
+    d = ps - p
+    steeper = 1.0 / math.sqrt(math.sqrt(d * d + pl2))
+    d = p - pr
+    f = 1.0 / math.sqrt(math.sqrt(d * d + pl2))
+    if f > steeper:
+        steeper = f
+    return steeper
+
+
+@kernel
 def _hydraulic_rate(c, x, p1, p2, xs_abs):
     """Estimate of the fastest hydraulic eigenvalue magnitude (1/s) for the sub-step choice.
 
@@ -326,18 +339,8 @@ def _hydraulic_rate(c, x, p1, p2, xs_abs):
     v2 = c[_V2] - A * xc
     lam = math.sqrt(be * A * A * (1.0 / v1 + 1.0 / v2) * c[_INV_M])
     # d(sq)/dd <= 1/sqrt(sqrt(d^2 + pl^2)), worst edge of either spool direction
-    d = c[_PS] - p1
-    f1 = 1.0 / math.sqrt(math.sqrt(d * d + pl2))
-    d = p1 - c[_PR]
-    f = 1.0 / math.sqrt(math.sqrt(d * d + pl2))
-    if f > f1:
-        f1 = f
-    d = c[_PS] - p2
-    f2 = 1.0 / math.sqrt(math.sqrt(d * d + pl2))
-    d = p2 - c[_PR]
-    f = 1.0 / math.sqrt(math.sqrt(d * d + pl2))
-    if f > f2:
-        f2 = f
+    f1 = _steeper_edge(p1, c[_PS], c[_PR], pl2)
+    f2 = _steeper_edge(p2, c[_PS], c[_PR], pl2)
     xe = xs_abs
     if xe > c[_XS_MAX]:
         xe = c[_XS_MAX]
@@ -397,17 +400,10 @@ def _step(s, c, lag, u, dt):
     a = _force_balance(c, x, v, p1, p2, z)[0]
     lam_f = lugre_rate(abs(v) + abs(a) * dt, c[_F_C], c[_F_S], c[_V_S], c[_SIGMA0], c[_SIGMA1], c[_SIGMA2],
                        c[_INV_M])
-    n = math.ceil(dt / c[_H_MAX] - 1e-9)
-    m = math.ceil(dt * _hydraulic_rate(c, x, p1, p2, xs_abs) / STIFFNESS_STEP_FACTOR - 1e-9)
+    n = substep_count(dt, c[_H_MAX], _hydraulic_rate(c, x, p1, p2, xs_abs), STIFFNESS_STEP_FACTOR, MAX_SUBSTEPS)
+    m = substep_count(dt, c[_H_MAX], lam_f, FRICTION_STEP_FACTOR, MAX_SUBSTEPS)
     if m > n:
         n = m
-    m = math.ceil(dt * lam_f / FRICTION_STEP_FACTOR - 1e-9)
-    if m > n:
-        n = m
-    if n > MAX_SUBSTEPS:
-        n = MAX_SUBSTEPS
-    if n < 1:
-        n = 1
     h = dt / n
     if lag[_LAG_H] != h:
         _lag_transition(c[_WN], c[_ZETA], 0.5 * h, lag, _LAG_HALF)
@@ -443,24 +439,11 @@ def _step(s, c, lag, u, dt):
         z += h6 * (k1z + 2.0 * (k2z + k3z) + k4z)
         xs = xs_end
         xe = xe_end
-        # inelastic end stops (exact clamp); z keeps its equation (frozen while v = 0)
-        if x > xmax:
-            x = xmax
-            if v > 0.0:
-                v = 0.0
-        elif x < -xmax:
-            x = -xmax
-            if v < 0.0:
-                v = 0.0
+        # inelastic end stops; z keeps its equation (frozen while v = 0)
+        x, v = end_stop(x, v, -xmax, xmax)
         # physical pressures: make-up check valves / check valves to supply
-        if p1 < pmin:
-            p1 = pmin
-        elif p1 > pmax:
-            p1 = pmax
-        if p2 < pmin:
-            p2 = pmin
-        elif p2 > pmax:
-            p2 = pmax
+        p1, _ = within(p1, pmin, pmax)
+        p2, _ = within(p2, pmin, pmax)
     s[_X], s[_V], s[_P1], s[_P2], s[_XS], s[_VS], s[_Z] = x, v, p1, p2, xs, vs, z
     return n
 
@@ -571,30 +554,15 @@ class ValveCylinderModel(PlantModel[ValveCylinderParams]):
         self._state = s
         self._truth_buffer = np.zeros(len(_TRUTH_NAMES))
         self._u = self.safe_command
-        self._t = 0.0
-        self._t_base, self._dt_run, self._n_run = 0.0, 0.0, 0
-        self._substeps_last = 0
+        self._reset_clock()
         self.instruments.reset(p.seed)
 
     # --------------------------------------------------------------- dynamics
     def step(self, command: float, dt_s: float) -> None:
         """Hold ``command`` (clamped to command_limits; NaN -> safe_command) for ``dt_s``."""
-        dt = float(dt_s)
-        if not (dt > 0.0 and math.isfinite(dt)):
-            raise ValueError(f"dt_s must be a positive finite number of seconds, got {dt_s!r}")
-        u = float(command)
-        if u != u:
-            u = self.safe_command
-        lo, hi = self.command_limits
-        u = lo if u < lo else hi if u > hi else u
-        self._u = u
+        u, dt = self._hold(command, dt_s)
         self._substeps_last = _step(self._state, self._c, self._lag, u, dt)
-        # time = t_base + k*dt while dt repeats (no round-off drift over long runs)
-        if dt == self._dt_run:
-            self._n_run += 1
-        else:
-            self._t_base, self._dt_run, self._n_run = self._t, dt, 1
-        self._t = self._t_base + self._n_run * dt
+        self._advance_clock(dt)
 
     # ---------------------------------------------------------------- outputs
     def truth_values(self) -> np.ndarray:

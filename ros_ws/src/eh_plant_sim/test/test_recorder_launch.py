@@ -32,33 +32,19 @@ import unittest
 from pathlib import Path
 
 import pytest
+from launch_tests import TIMEOUT_S  # before launch_testing: skips this module without it
+from launch import LaunchDescription
+import launch_testing.actions
+import launch_testing.asserts
+import launch_testing.markers
+from rosbags.rosbag2 import Reader
+import yaml
 
-pytest.importorskip(
-    "launch_testing", reason="launch_testing is not installed (it comes with a ROS 2 install, not from PyPI)"
-)
-
-from launch import LaunchDescription  # noqa: E402
-from launch.actions import IncludeLaunchDescription  # noqa: E402
-from launch.launch_description_sources import PythonLaunchDescriptionSource  # noqa: E402
-from launch.substitutions import PathJoinSubstitution  # noqa: E402
-from launch_ros.substitutions import FindPackageShare  # noqa: E402
-import launch_testing.actions  # noqa: E402
-import launch_testing.asserts  # noqa: E402
-import launch_testing.markers  # noqa: E402
-from rosbags.rosbag2 import Reader  # noqa: E402
-import yaml  # noqa: E402
+from eh_msgs_util.launch_support import include
 
 NAMESPACE = "launch_test_recorder"
 DURATION_S = 1.0
 TICKS = int(round(DURATION_S * 1000))
-TIMEOUT_S = 120.0
-
-
-def _include(package, launch_file, **arguments):
-    return IncludeLaunchDescription(
-        PythonLaunchDescriptionSource(PathJoinSubstitution([FindPackageShare(package), "launch", launch_file])),
-        launch_arguments=arguments.items(),
-    )
 
 
 @pytest.mark.launch_test
@@ -66,9 +52,9 @@ def _include(package, launch_file, **arguments):
 def generate_test_description():
     bag = Path(tempfile.mkdtemp(prefix="eh_recorder_launch_")) / "bag"
     return LaunchDescription([
-        _include("eh_msgs_util", "recorder.launch.py", output_dir=str(bag), namespace=NAMESPACE),
-        _include("eh_plant_sim", "bench.launch.py", namespace=NAMESPACE, duration_s=str(DURATION_S),
-                 wait_for_state_subscribers="2"),
+        include("eh_msgs_util", "recorder.launch.py", output_dir=str(bag), namespace=NAMESPACE),
+        include("eh_plant_sim", "bench.launch.py", namespace=NAMESPACE, duration_s=str(DURATION_S),
+                wait_for_state_subscribers="2"),
         launch_testing.actions.ReadyToTest(),
     ]), {"bag": bag}
 
