@@ -4,6 +4,7 @@ The plant runs as a real process; the test's probe node plays a misbehaving cont
 """
 
 import math
+import re
 import time
 
 import pytest
@@ -121,14 +122,16 @@ def test_out_of_range_policy_safe_replaces_instead_of_clamping(tmp_path, ros_dom
 def test_watchdog_applies_the_safe_command_when_commands_stop_and_resumes(tmp_path, ros_domain_id, mode):
     silence = {"from": None, "until": None}
     started = time.monotonic()
+    answered_at = []
 
     def policy(tick):
         # Answer for 0.3 s of wall time, go silent for 0.6 s, then answer again.
-        elapsed = time.monotonic() - started
-        if silence["from"] is None and tick > 50 and elapsed > 0.3:
-            silence["from"], silence["until"] = tick, time.monotonic() + 0.6
-        if silence["until"] is not None and time.monotonic() < silence["until"]:
+        now = time.monotonic()
+        if silence["from"] is None and tick > 50 and now - started > 0.3:
+            silence["from"], silence["until"] = tick, now + 0.6
+        if silence["until"] is not None and now < silence["until"]:
             return None
+        answered_at.append(now)
         return 2.0
 
     probe = Probe(policy)
@@ -151,8 +154,15 @@ def test_watchdog_applies_the_safe_command_when_commands_stop_and_resumes(tmp_pa
     assert all(probe.timing[k]["applied_command"] == 0.0
                for k, src in zip(ticks, sources) if src == SOURCE_WATCHDOG)
     assert SOURCE_CONTROLLER in sources[first:], "commands never took over again"
-    assert log.count("watchdog: no command within 0.1 s") == 1
-    assert "watchdog: commands returned" in log
+    # One line a trip, each ended by the commands' return; the silence tripped it.
+    trips = [int(tick) for tick in re.findall(r"watchdog: no command within 0\.1 s at tick (\d+)", log)]
+    assert len(trips) == log.count("watchdog: commands returned") >= 1, log
+    assert any(tick >= silence["from"] for tick in trips), (trips, silence)
+    # Another trip only where this test's own process fell silent (it runs at normal priority,
+    # beside a plant at FIFO in real time): a pause of half the timeout between its answers.
+    began = silence["until"] - 0.6
+    stalls = sum(1 for a, b in zip(answered_at, answered_at[1:]) if b - a > 0.05 and not a <= began < b)
+    assert len(trips) - 1 <= stalls, (trips, stalls, log)
     if mode == "realtime":
         # Tripped within the timeout (100 ticks) of the last command, plus scheduling slack.
         last_answered = max(k for k, src in zip(ticks[:first], sources[:first]) if src == SOURCE_CONTROLLER)

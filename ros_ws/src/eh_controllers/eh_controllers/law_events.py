@@ -221,7 +221,7 @@ class LawSchedule:
         if not isinstance(changes, Mapping) or not changes:
             raise LawEventError(f"a law change is a non-empty mapping {{parameter: value}}, got {changes!r}")
         base = self._live_params if self._live_params is not None else self.law.params
-        _params.replace_while_running(base, changes)
+        _params.check_derivable(self.law, _params.replace_while_running(base, changes), changes)
         return dict(changes)
 
     def add_live(self, changes: Mapping[str, Any]) -> None:

@@ -59,6 +59,7 @@ No rclpy import: pure Python, used by models, laws, nodes and the offline tools 
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import difflib
 import functools
@@ -441,11 +442,35 @@ def install(owner: _Derived, new: Any, changes: Mapping[str, Any]) -> dict[str, 
     owner.params = new
     try:
         owner._derive()
+    except ArithmeticError as exc:
+        owner.params = old
+        owner._derive()
+        raise _underivable(changes, exc) from None
     except BaseException:
         owner.params = old
         owner._derive()
         raise
     return previous
+
+
+def check_derivable(owner: _Derived, new: Any, changes: Mapping[str, Any]) -> None:
+    """Derive what ``owner`` derives from ``new`` on a copy of it; ValueError if that fails.
+
+    :func:`install` without touching ``owner``, for a change checked when it is asked for
+    and applied later: every value can be within its range while a constant derived from
+    them is not computable (a frequency so small that its square is 0 divides by zero).
+    """
+    trial = copy.deepcopy(owner)
+    trial.params = new
+    try:
+        trial._derive()
+    except ArithmeticError as exc:
+        raise _underivable(changes, exc) from None
+
+
+def _underivable(changes: Mapping[str, Any], exc: ArithmeticError) -> ValueError:
+    values = ", ".join(f"{name} = {value!r}" for name, value in changes.items())
+    return ValueError(f"{values}: the constants derived from the parameters cannot be computed ({exc})")
 
 
 def to_mapping(obj: Any) -> dict[str, Any]:

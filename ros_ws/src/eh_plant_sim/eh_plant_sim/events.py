@@ -457,8 +457,9 @@ class EventScheduler:
         if event.action != "set" and not isinstance(self.layer, FaultLayer):
             raise EventError("fault and clear events need the plant wrapped in a FaultLayer")
         if event.action == "set":
+            model = self.layer.model if isinstance(self.layer, FaultLayer) else self.layer
             try:
-                _params.replace(self.layer.params, event.value)
+                _params.check_derivable(model, _params.replace(self.layer.params, event.value), event.value)
             except ValueError as exc:
                 raise EventError(f"{_where(event)}: {exc}") from None
         return event
