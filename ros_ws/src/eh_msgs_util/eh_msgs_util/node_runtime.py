@@ -31,8 +31,10 @@ from __future__ import annotations
 
 import dataclasses
 import gc
+import os
 import signal
 import sys
+import threading
 import time
 from collections.abc import Callable
 from typing import Protocol, TYPE_CHECKING
@@ -108,6 +110,29 @@ def spin(executor, timeout_s: float) -> None:
 
 #: Composed nodes: once one of them has finished, how long the others may take to finish too.
 COMPOSED_FINISH_GRACE_S = 5.0
+#: How long the middleware's teardown may take once every node has closed (a recorder's
+#: bag is complete by then) before the process ends without it.
+TEARDOWN_TIMEOUT_S = 10.0
+
+
+def exit_if_teardown_hangs(exit_code: Callable[[], int], timeout_s: float = TEARDOWN_TIMEOUT_S) -> threading.Timer:
+    """End the process with ``exit_code()`` if it is still running ``timeout_s`` from now.
+
+    Started once the nodes have closed: destroying them and shutting rclpy down
+    deletes the DDS entities, which once in a while blocked a finished recorder for
+    longer than its runner waits (its bag already closed and complete). A daemon timer,
+    so a process that ends in time is not held up by it.
+    """
+    def give_up() -> None:
+        print(f"[WARN] the middleware's teardown did not finish in {timeout_s:g} s; exiting without it",
+              file=sys.stderr, flush=True)
+        sys.stdout.flush()
+        os._exit(exit_code())
+
+    timer = threading.Timer(timeout_s, give_up)
+    timer.daemon = True
+    timer.start()
+    return timer
 
 
 def run_node(make_node: Callable[[], BenchNode], argv: list[str] | None = None) -> int:
@@ -159,6 +184,7 @@ def run_nodes(factories: list[Callable[[], BenchNode]], argv: list[str] | None =
 
     previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
     nodes: list = []
+    code = 1  # what an exception ends with; the loop's end sets the real one
     try:
         try:
             for make_node in factories:
@@ -166,7 +192,8 @@ def run_nodes(factories: list[Callable[[], BenchNode]], argv: list[str] | None =
             executor = make_executor()
         except ParameterError as exc:
             print(f"error: {exc}", file=sys.stderr, flush=True)
-            return 2
+            code = 2
+            return code
         for node in nodes:
             executor.add_node(node)
         guard = apply_node_realtime(nodes)
@@ -193,12 +220,13 @@ def run_nodes(factories: list[Callable[[], BenchNode]], argv: list[str] | None =
                 after_spin()
             if guard is not None:
                 guard.check()
-        if stop_requested:
-            return 0
-        return next((code for code in (node.exit_code() for node in nodes) if code), 0)
+        code = 0 if stop_requested else next((c for c in (node.exit_code() for node in nodes) if c), 0)
+        return code
     finally:
         for node in reversed(nodes):
             node.close()
+        exit_if_teardown_hangs(lambda: code)
+        for node in reversed(nodes):
             node.destroy_node()
         for sig, handler in previous.items():
             signal.signal(sig, handler)

@@ -1,0 +1,42 @@
+"""A node process whose middleware teardown hangs still ends, with its own exit code (node_runtime)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+
+import pytest
+
+HANGING_TEARDOWN = """
+import sys, time
+from eh_msgs_util.node_runtime import exit_if_teardown_hangs
+code = int(sys.argv[1])
+exit_if_teardown_hangs(lambda: code, timeout_s=0.5)
+print("nodes closed", flush=True)
+time.sleep(60)  # the middleware's teardown, blocked
+"""
+
+PROMPT_TEARDOWN = """
+from eh_msgs_util.node_runtime import exit_if_teardown_hangs
+exit_if_teardown_hangs(lambda: 7, timeout_s=30.0)
+print("done", flush=True)
+"""
+
+
+@pytest.mark.parametrize("code", [0, 3])
+def test_a_hung_teardown_ends_the_process_with_its_exit_code_and_says_so(code):
+    started = time.monotonic()
+    done = subprocess.run([sys.executable, "-c", HANGING_TEARDOWN, str(code)], capture_output=True, text=True,
+                          timeout=30)
+    assert done.returncode == code
+    assert done.stdout == "nodes closed\n"
+    assert "teardown did not finish in 0.5 s; exiting without it" in done.stderr
+    assert time.monotonic() - started < 20  # generous: the timer is 0.5 s, the sleep 60 s
+
+
+def test_a_process_that_ends_in_time_is_not_held_by_the_timer():
+    started = time.monotonic()
+    done = subprocess.run([sys.executable, "-c", PROMPT_TEARDOWN], capture_output=True, text=True, timeout=30)
+    assert (done.returncode, done.stdout, done.stderr) == (0, "done\n", "")
+    assert time.monotonic() - started < 20  # the timer is 30 s: it did not wait for it
