@@ -29,34 +29,38 @@ from eh_plant_sim.registry import PLANTS, make_plant
 EXTREMES = (0.0, 5e-324, 1e-300, 1e-12, 1e12, 1e300, -1e-300, -1e300, math.inf, -math.inf, math.nan)
 
 
-def _float_parameters(params) -> list[str]:
-    return [f.name for f in dataclasses.fields(params) if isinstance(getattr(params, f.name), float)]
+def _each_change_taken(owner):
+    """Copies of ``owner``, one per float parameter and extreme value, with the change made where it was taken.
+
+    A change may only be taken or refused with a ValueError (anything else fails the test here).
+    """
+    for field in dataclasses.fields(owner.params):
+        if not isinstance(getattr(owner.params, field.name), float):
+            continue
+        for value in EXTREMES:
+            trial = copy.deepcopy(owner)
+            try:
+                trial.update_parameters({field.name: value})
+            except ValueError:
+                continue
+            yield trial
 
 
-def _taken(owner, name: str, value: float):
-    """A copy of ``owner`` with the change made, or None where it was refused (with a ValueError)."""
-    trial = copy.deepcopy(owner)
+def _ticks_raise_only_value_errors(tick) -> None:
     try:
-        trial.update_parameters({name: value})
+        for k in range(3):
+            tick(k)
     except ValueError:
-        return None
-    return trial
+        pass  # the nodes refuse a non-finite command or reading and go on
 
 
 @pytest.mark.parametrize("bench", sorted(PLANTS))
 def test_a_plant_takes_or_refuses_every_extreme_value_and_keeps_stepping(bench):
-    plant = make_plant(bench, {})
-    for name in _float_parameters(plant.params):
-        for value in EXTREMES:
-            trial = _taken(plant, name, value)
-            if trial is None:
-                continue
-            try:
-                for _ in range(3):
-                    trial.measure_values()
-                    trial.step(trial.safe_command, TICK_PERIOD_S)
-            except ValueError:
-                pass
+    for plant in _each_change_taken(make_plant(bench, {})):
+        def tick(_k, plant=plant):
+            plant.measure_values()
+            plant.step(plant.safe_command, TICK_PERIOD_S)
+        _ticks_raise_only_value_errors(tick)
 
 
 @pytest.mark.parametrize("controller", sorted(CONTROLLERS))
@@ -64,16 +68,9 @@ def test_a_law_takes_or_refuses_every_extreme_value_and_keeps_answering(controll
     law = make_law(controller)
     reference = trajectory_from_mapping({"type": "constant", "value_m": 0.01}).evaluate(0.0)
     signals = {name: 6.0e6 if name.startswith("p") else 1e-3 for name in law.required_signals}
-    for name in _float_parameters(law.params):
-        for value in EXTREMES:
-            trial = _taken(law, name, value)
-            if trial is None:
-                continue
-            try:
-                for k in range(3):
-                    trial.update(k * TICK_PERIOD_S, signals, reference, TICK_PERIOD_S)
-            except ValueError:
-                pass
+    for trial in _each_change_taken(law):
+        _ticks_raise_only_value_errors(
+            lambda k, trial=trial: trial.update(k * TICK_PERIOD_S, signals, reference, TICK_PERIOD_S))
 
 
 def test_a_change_whose_derived_constants_cannot_be_computed_is_refused_when_asked_for():
