@@ -40,3 +40,23 @@ def test_a_process_that_ends_in_time_is_not_held_by_the_timer():
     done = subprocess.run([sys.executable, "-c", PROMPT_TEARDOWN], capture_output=True, text=True, timeout=30)
     assert (done.returncode, done.stdout, done.stderr) == (0, "done\n", "")
     assert time.monotonic() - started < 20  # the timer is 30 s: it did not wait for it
+
+GIL_HOLDING_TEARDOWN = """
+import re
+from eh_msgs_util.node_runtime import exit_if_teardown_hangs
+exit_if_teardown_hangs(lambda: 0, timeout_s=0.5)
+print("nodes closed", flush=True)
+re.match(r"(a+)+$", "a" * 64 + "b")  # C code that keeps the interpreter's lock for ever
+"""
+
+
+def test_a_teardown_that_keeps_the_interpreters_lock_is_ended_with_every_threads_stack():
+    """The Python timer cannot run then; faulthandler's C watchdog can, TEARDOWN_DUMP_AFTER_S later."""
+    from eh_msgs_util.node_runtime import TEARDOWN_DUMP_AFTER_S
+
+    started = time.monotonic()
+    done = subprocess.run([sys.executable, "-c", GIL_HOLDING_TEARDOWN], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 1
+    assert "Timeout" in done.stderr and "most recent call first" in done.stderr, done.stderr
+    assert "exiting without it" not in done.stderr  # the Python timer never got to run
+    assert 0.5 + TEARDOWN_DUMP_AFTER_S - 1 < time.monotonic() - started < 45

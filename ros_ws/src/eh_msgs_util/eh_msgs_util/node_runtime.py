@@ -30,6 +30,7 @@ executor, as ROS 2 composition does (``eh_msgs_util.compose``).
 from __future__ import annotations
 
 import dataclasses
+import faulthandler
 import gc
 import os
 import signal
@@ -113,6 +114,8 @@ COMPOSED_FINISH_GRACE_S = 5.0
 #: How long the middleware's teardown may take once every node has closed (a recorder's
 #: bag is complete by then) before the process ends without it.
 TEARDOWN_TIMEOUT_S = 10.0
+#: How much later than that the process ends without the GIL, saying where it hung.
+TEARDOWN_DUMP_AFTER_S = 5.0
 
 
 def exit_if_teardown_hangs(exit_code: Callable[[], int], timeout_s: float = TEARDOWN_TIMEOUT_S) -> threading.Timer:
@@ -132,6 +135,10 @@ def exit_if_teardown_hangs(exit_code: Callable[[], int], timeout_s: float = TEAR
     timer = threading.Timer(timeout_s, give_up)
     timer.daemon = True
     timer.start()
+    # The timer needs the GIL; a teardown blocked in C while holding it keeps it from
+    # running. faulthandler's watchdog is a C thread: a little later it writes every
+    # thread's stack to the log (where the teardown hangs) and ends the process (code 1).
+    faulthandler.dump_traceback_later(timeout_s + TEARDOWN_DUMP_AFTER_S, exit=True)
     return timer
 
 
