@@ -60,3 +60,16 @@ def test_a_teardown_that_keeps_the_interpreters_lock_is_ended_with_every_threads
     assert "Timeout" in done.stderr and "most recent call first" in done.stderr, done.stderr
     assert "exiting without it" not in done.stderr  # the Python timer never got to run
     assert 0.5 + TEARDOWN_DUMP_AFTER_S - 1 < time.monotonic() - started < 45
+
+CANCELLED = """
+import time
+from eh_msgs_util.node_runtime import exit_if_teardown_hangs
+exit_if_teardown_hangs(lambda: 7, timeout_s=0.3).cancel()
+time.sleep(6.0)  # past both deadlines (0.3 s, and faulthandler 5 s later): the caller goes on
+print("still here", flush=True)
+"""
+
+
+def test_a_cancelled_watchdog_leaves_the_process_alone():
+    done = subprocess.run([sys.executable, "-c", CANCELLED], capture_output=True, text=True, timeout=30)
+    assert (done.returncode, done.stdout, done.stderr) == (0, "still here\n", "")

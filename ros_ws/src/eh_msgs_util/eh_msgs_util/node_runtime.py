@@ -119,9 +119,9 @@ TEARDOWN_DUMP_AFTER_S = 5.0
 
 
 def exit_if_teardown_hangs(exit_code: Callable[[], int], timeout_s: float = TEARDOWN_TIMEOUT_S) -> threading.Timer:
-    """End the process with ``exit_code()`` if it is still running ``timeout_s`` from now.
+    """End the process with ``exit_code()`` if it is still running ``timeout_s`` from now, unless cancelled.
 
-    Started once the nodes have closed: destroying them and shutting rclpy down
+    Started once the nodes have closed, cancelled once rclpy has shut down: destroying them and shutting rclpy down
     deletes the DDS entities, which once in a while blocked a finished recorder for
     longer than its runner waits (its bag already closed and complete). A daemon timer,
     so a process that ends in time is not held up by it.
@@ -132,7 +132,7 @@ def exit_if_teardown_hangs(exit_code: Callable[[], int], timeout_s: float = TEAR
         sys.stdout.flush()
         os._exit(exit_code())
 
-    timer = threading.Timer(timeout_s, give_up)
+    timer = _TeardownWatchdog(timeout_s, give_up)
     timer.daemon = True
     timer.start()
     # The timer needs the GIL; a teardown blocked in C while holding it keeps it from
@@ -140,6 +140,13 @@ def exit_if_teardown_hangs(exit_code: Callable[[], int], timeout_s: float = TEAR
     # thread's stack to the log (where the teardown hangs) and ends the process (code 1).
     faulthandler.dump_traceback_later(timeout_s + TEARDOWN_DUMP_AFTER_S, exit=True)
     return timer
+
+
+class _TeardownWatchdog(threading.Timer):
+    def cancel(self) -> None:
+        """Neither watchdog fires: the teardown has finished."""
+        super().cancel()
+        faulthandler.cancel_dump_traceback_later()
 
 
 def run_node(make_node: Callable[[], BenchNode], argv: list[str] | None = None) -> int:
@@ -232,10 +239,11 @@ def run_nodes(factories: list[Callable[[], BenchNode]], argv: list[str] | None =
     finally:
         for node in reversed(nodes):
             node.close()
-        exit_if_teardown_hangs(lambda: code)
+        watchdog = exit_if_teardown_hangs(lambda: code)
         for node in reversed(nodes):
             node.destroy_node()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
         if rclpy.ok():
             rclpy.shutdown()
+        watchdog.cancel()  # torn down in time: the caller's process goes on
