@@ -85,6 +85,8 @@ def test_a_change_whose_derived_constants_cannot_be_computed_is_refused_when_ask
     with pytest.raises(ValueError, match="cannot be computed"):
         schedule.add_live({"valve_inverse_hz": 1e-300})  # what the node's parameter callback calls
     assert schedule.due(0) == []
+    with pytest.raises(ValueError, match=r"controller_events\[0\] \(time_s 1\): valve_inverse_hz = 1e-300: .*cannot be computed"):
+        LawSchedule(law, [{"time_s": 1.0, "set": {"valve_inverse_hz": 1e-300}}])  # scheduled: refused at start-up
 
 
 @dataclasses.dataclass(frozen=True)

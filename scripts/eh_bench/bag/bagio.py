@@ -721,9 +721,9 @@ def _info(acc: _Topic | None, kind: str, warnings: list[str]) -> dict:
     for i in range(len(lens) - 1, -1, -1):
         start = int(ends[i] - lens[i])
         try:
-            value = json.loads(decode_string(memoryview(acc.buf)[start : int(ends[i])]))
-        except (CdrError, json.JSONDecodeError, RecursionError) as exc:
-            warnings.append(f"{acc.name}: message {i} is not a JSON object ({type(exc).__name__}); skipped")
+            value = bounded_json.loads(decode_string(memoryview(acc.buf)[start : int(ends[i])]), JSON_MAX_DEPTH)
+        except (CdrError, ValueError) as exc:
+            warnings.append(f"{acc.name}: message {i} is not a JSON object ({exc}); skipped")
             continue
         if isinstance(value, dict):
             return value
@@ -847,12 +847,7 @@ def custom_data(meta: dict, key: str) -> Any:
     if not isinstance(value, str) or len(value) > CUSTOM_DATA_MAX_CHARS or \
             bounded_json.nesting_depth(value) > JSON_MAX_DEPTH:
         return None
-    return _bounded_json(value, value)  # not JSON: the text as it is
-
-
-def _bounded_json(text: str, fallback: Any = None) -> Any:
-    """``json.loads(text)``, or ``fallback`` if it is not JSON or nests deeper than ``JSON_MAX_DEPTH``."""
     try:
-        return bounded_json.loads(text, JSON_MAX_DEPTH)
+        return json.loads(value)  # its nesting measured just above
     except ValueError:
-        return fallback
+        return value  # not JSON: the text as it is

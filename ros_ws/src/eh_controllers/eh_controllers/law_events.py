@@ -191,6 +191,7 @@ class LawSchedule:
         for event in parsed:
             try:
                 params = _params.replace_while_running(params, event.changes)
+                _params.check_derivable(law, params, event.changes)
             except ValueError as exc:
                 raise LawEventError(f"{_where(event.index)} (time_s {event.time_s:g}): {exc}") from None
         self._events = parsed

@@ -422,8 +422,13 @@ class EventScheduler:
             if event.action == "set":
                 try:
                     params = _params.replace(params, event.value)
+                    _params.check_derivable(self._model(), params, event.value)
                 except ValueError as exc:
                     raise EventError(f"{_where(event)} (time_s {event.time_s:g}): {exc}") from None
+
+    def _model(self) -> Any:
+        """What derives from the parameters: the model inside the fault layer."""
+        return self.layer.model if isinstance(self.layer, FaultLayer) else self.layer
 
     def reset(self) -> None:
         """Every event pending again, no fault timers, empty history (the layer is reset apart)."""
@@ -457,9 +462,8 @@ class EventScheduler:
         if event.action != "set" and not isinstance(self.layer, FaultLayer):
             raise EventError("fault and clear events need the plant wrapped in a FaultLayer")
         if event.action == "set":
-            model = self.layer.model if isinstance(self.layer, FaultLayer) else self.layer
             try:
-                _params.check_derivable(model, _params.replace(self.layer.params, event.value), event.value)
+                _params.check_derivable(self._model(), _params.replace(self.layer.params, event.value), event.value)
             except ValueError as exc:
                 raise EventError(f"{_where(event)}: {exc}") from None
         return event
