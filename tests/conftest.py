@@ -116,6 +116,15 @@ def pytest_report_header(config: pytest.Config) -> str:
     )
 
 
+@pytest.fixture(autouse=True)
+def _stop_left_over_runs():
+    """A run a test started and did not end (it failed first) is stopped before the next test."""
+    yield
+    from cli_runs import stop_left_over_runs
+
+    stop_left_over_runs()
+
+
 @pytest.fixture(scope="session")
 def repo_root() -> Path:
     """The repository root (the directory holding ros_ws/, scripts/ and tests/)."""

@@ -28,6 +28,7 @@ from eh_bench.bag.bagio import read_bench_bag
 from eh_bench.bench import runner
 from eh_bench.bench.runner import RunError, claim_run_directory
 
+from cli_runs import start_cli
 from probes import pids_of, wait_for_file_text
 
 REPO = Path(__file__).resolve().parents[1]
@@ -280,11 +281,6 @@ def _processes_mentioning(path: Path) -> list[str]:
     return [line for line in out.splitlines() if str(path) in line and " Z" not in line]
 
 
-def _start(args, env, cwd=None):
-    return subprocess.Popen([sys.executable, "-m", "eh_bench.cli", *args], env=env, cwd=cwd,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-
-
 @pytest.mark.ros
 def test_a_full_disk_while_analysing_a_run_keeps_the_run_and_says_so_in_one_line(tmp_path, monkeypatch, capsys,
                                                                                   ros_env):
@@ -305,7 +301,7 @@ def test_a_full_disk_while_analysing_a_run_keeps_the_run_and_says_so_in_one_line
 @pytest.mark.ros
 def test_two_runs_on_one_out_one_refuses_cleanly_the_other_succeeds(tmp_path, ros_env):
     out = tmp_path / "run"
-    procs = [_start(["run", "guan2008-sine", "--duration", "1", "--out", str(out)], ros_env) for _ in range(2)]
+    procs = [start_cli(["run", "guan2008-sine", "--duration", "1", "--out", str(out)], ros_env) for _ in range(2)]
     results = [p.communicate(timeout=180) + (p.returncode,) for p in procs]
     codes = sorted(r[2] for r in results)
     assert codes == [0, 2], results
@@ -318,7 +314,7 @@ def test_two_runs_on_one_out_one_refuses_cleanly_the_other_succeeds(tmp_path, ro
 
 @pytest.mark.ros
 def test_two_runs_with_default_names_started_together_both_succeed(tmp_path, ros_env):
-    procs = [_start(["run", "guan2008-sine", "--duration", "1"], ros_env, cwd=tmp_path) for _ in range(2)]
+    procs = [start_cli(["run", "guan2008-sine", "--duration", "1"], ros_env, cwd=tmp_path) for _ in range(2)]
     results = [p.communicate(timeout=240) + (p.returncode,) for p in procs]
     assert [r[2] for r in results] == [0, 0], results
     runs = sorted((tmp_path / "runs").iterdir())
@@ -327,7 +323,7 @@ def test_two_runs_with_default_names_started_together_both_succeed(tmp_path, ros
 
 @pytest.mark.ros
 def test_the_nodes_die_with_a_runner_killed_by_sigkill(tmp_path, ros_env):
-    proc = _start(["run", "guan2008-sine", "--duration", "60", "--out", str(tmp_path / "run")], ros_env)
+    proc = start_cli(["run", "guan2008-sine", "--duration", "60", "--out", str(tmp_path / "run")], ros_env)
     work = tmp_path / ".run.partial"
     assert wait_for_file_text(work / "logs" / "plant.log", "starting at tick 0", 90)
     assert len(_processes_mentioning(tmp_path)) >= 3  # the check below is not vacuous
@@ -341,7 +337,7 @@ def test_the_nodes_die_with_a_runner_killed_by_sigkill(tmp_path, ros_env):
 
 @pytest.mark.ros
 def test_after_a_recorder_sigkill_the_runner_ends_within_seconds(tmp_path, ros_env):
-    proc = _start(["run", "guan2008-sine", "--duration", "60", "--out", str(tmp_path / "run")], ros_env)
+    proc = start_cli(["run", "guan2008-sine", "--duration", "60", "--out", str(tmp_path / "run")], ros_env)
     work = tmp_path / ".run.partial"
     assert wait_for_file_text(work / "logs" / "plant.log", "starting at tick 0", 90)
     time.sleep(1.0)
@@ -357,7 +353,7 @@ def test_after_a_recorder_sigkill_the_runner_ends_within_seconds(tmp_path, ros_e
 @pytest.mark.ros
 def test_a_plant_stall_in_real_time_is_kept_as_degraded_and_not_judged(tmp_path, ros_env):
     out = tmp_path / "run"
-    proc = _start(["run", "guan2008-sine", "--mode", "realtime", "--duration", "6", "--out", str(out)], ros_env)
+    proc = start_cli(["run", "guan2008-sine", "--mode", "realtime", "--duration", "6", "--out", str(out)], ros_env)
     work = tmp_path / ".run.partial"
     assert wait_for_file_text(work / "logs" / "plant.log", "starting at tick 0", 90)
     time.sleep(2.5)

@@ -3,7 +3,6 @@
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -14,14 +13,10 @@ import yaml
 from eh_bench.bag.bagio import read_bench_bag
 from eh_bench.reports.analysis import analyze
 
+from cli_runs import start_cli
 from probes import wait_for_file_text
 
 pytestmark = pytest.mark.ros
-
-
-def _eh_bench(args, env, **kwargs):
-    return subprocess.Popen([sys.executable, "-m", "eh_bench.cli", *args], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
 
 
 def _processes_mentioning(path: Path) -> list[str]:
@@ -37,7 +32,7 @@ def test_invalid_parameter_fails_at_start_naming_it_and_leaves_no_good_looking_r
     path = tmp_path / "negative-volume.yaml"
     path.write_text(yaml.safe_dump(scenario))
     out = tmp_path / "run"
-    proc = _eh_bench(["run", str(path), "--out", str(out), "--duration", "1"], ros_env)
+    proc = start_cli(["run", str(path), "--out", str(out), "--duration", "1"], ros_env)
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 2, stdout + stderr
     assert "volume_1_m3" in stderr and "Traceback" not in stderr + stdout
@@ -48,7 +43,7 @@ def test_invalid_parameter_fails_at_start_naming_it_and_leaves_no_good_looking_r
 
 def test_sigterm_to_the_runner_mid_run_stops_everything_and_keeps_a_readable_bag(tmp_path, ros_env):
     out = tmp_path / "run"
-    proc = _eh_bench(["run", "guan2008-sine", "--duration", "60", "--out", str(out)], ros_env)
+    proc = start_cli(["run", "guan2008-sine", "--duration", "60", "--out", str(out)], ros_env)
     plant_log = tmp_path / ".run.partial" / "logs" / "plant.log"
     assert wait_for_file_text(plant_log, "starting at tick 0", 60), proc.stderr.read() if proc.poll() else ""
     time.sleep(2.0)
@@ -72,7 +67,7 @@ def test_sigterm_to_the_runner_mid_run_stops_everything_and_keeps_a_readable_bag
 
 def test_sigkill_of_the_recorder_leaves_a_bag_the_analysis_reports_as_truncated(tmp_path, ros_env):
     out = tmp_path / "run"
-    proc = _eh_bench(["run", "guan2008-sine", "--duration", "60", "--out", str(out)], ros_env)
+    proc = start_cli(["run", "guan2008-sine", "--duration", "60", "--out", str(out)], ros_env)
     work = tmp_path / ".run.partial"
     assert wait_for_file_text(work / "logs" / "plant.log", "starting at tick 0", 60)
     time.sleep(4.0)  # past the first 1 MiB chunk
@@ -96,7 +91,7 @@ def test_sigkill_of_the_recorder_leaves_a_bag_the_analysis_reports_as_truncated(
 @pytest.mark.parametrize("node", ["plant", "controller", "recorder"])
 def test_sigterm_to_a_node_mid_run_ends_the_run_cleanly_with_a_readable_bag(tmp_path, ros_env, node):
     out = tmp_path / "run"
-    proc = _eh_bench(["run", "guan2008-sine", "--duration", "60", "--out", str(out)], ros_env)
+    proc = start_cli(["run", "guan2008-sine", "--duration", "60", "--out", str(out)], ros_env)
     work = tmp_path / ".run.partial"
     assert wait_for_file_text(work / "logs" / "plant.log", "starting at tick 0", 60)
     time.sleep(2.0)

@@ -114,15 +114,18 @@ def write_profile() -> Path:
     return path
 
 
+def uses_fast_dds() -> bool:
+    """Whether this process's middleware is Fast DDS (the ROS 2 default)."""
+    return (os.environ.get("RMW_IMPLEMENTATION") or "rmw_fastrtps_cpp") in FAST_DDS_IMPLEMENTATIONS
+
+
 def use_bench_profile() -> Path | None:
     """Point Fast DDS at the bench profile (before ``rclpy.init``).
 
     Returns the path, or None if the profile does not apply (another middleware, the
     user's own profile, switched off).
     """
-    if os.environ.get(SWITCH_VARIABLE, "1").strip() == "0":
-        return None
-    if (os.environ.get("RMW_IMPLEMENTATION") or "rmw_fastrtps_cpp") not in FAST_DDS_IMPLEMENTATIONS:
+    if os.environ.get(SWITCH_VARIABLE, "1").strip() == "0" or not uses_fast_dds():
         return None
     if any(os.environ.get(name) for name in PROFILE_VARIABLES):
         return None

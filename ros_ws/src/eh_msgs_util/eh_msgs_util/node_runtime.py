@@ -16,7 +16,8 @@
 
 One place owns the process lifecycle so that all nodes behave alike: discovery
 kept on this machine, the bench's Fast DDS profile (``eh_msgs_util.dds_profile``),
-SIGINT and SIGTERM end the spin loop cleanly (no Python traceback, the node's
+the shared-memory files of killed processes removed before the participant starts
+(``eh_msgs_util.dds_shm``), SIGINT and SIGTERM end the spin loop cleanly (no Python traceback, the node's
 ``close()`` runs so a recorder finishes its bag), and the exit code says whether
 the node finished its job.
 
@@ -40,7 +41,8 @@ import time
 from collections.abc import Callable
 from typing import Protocol, TYPE_CHECKING
 
-from .dds_profile import use_bench_profile
+from .dds_profile import uses_fast_dds, use_bench_profile
+from .dds_shm import remove_zombie_files
 from .environment import keep_discovery_local
 
 if TYPE_CHECKING:
@@ -186,6 +188,11 @@ def run_nodes(factories: list[Callable[[], BenchNode]], argv: list[str] | None =
     """
     keep_discovery_local()
     use_bench_profile()
+    if uses_fast_dds():
+        # A killed process's port can hold a lock that makes this participant wait for ever.
+        removed = remove_zombie_files()
+        if removed:
+            print(removed.describe(), file=sys.stderr, flush=True)
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
