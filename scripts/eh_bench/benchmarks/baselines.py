@@ -7,9 +7,18 @@ this machine with nothing of the bench in it.
                                                              every thread inherits it) if given
     python -m eh_bench.benchmarks.baselines pong             echoes std_msgs/UInt64 back
     python -m eh_bench.benchmarks.baselines ping SECONDS     round trips against pong
+    python -m eh_bench.benchmarks.baselines echo PRIORITY    echoes raw bytes back, the bench's way
+    python -m eh_bench.benchmarks.baselines paced SECONDS PRIORITY
+                                                             one round trip per 1 ms against echo
 
-Each prints one JSON object on its last line. Both use plain ``rclpy.spin``-style
-executors (the SingleThreadedExecutor), as a newcomer's first node would.
+Each prints one JSON object on its last line. ``timer``, ``ping`` and ``pong`` use
+plain ``rclpy.spin``-style executors (the SingleThreadedExecutor), as a newcomer's
+first node would. ``paced`` and ``echo`` move bytes the way the bench's plant and
+controller do, with none of the bench's own work: the plant's 1 ms schedule (take
+messages until just before the deadline, sleep to it, publish), serialized bytes
+published and taken as they are, rclpy's EventsExecutor, the bench's Fast DDS
+profile, and SCHED_FIFO PRIORITY (``paced``) and PRIORITY - 1 (``echo``) set before
+rclpy starts. Their round trip is the floor of the bench's command latency.
 """
 
 from __future__ import annotations
@@ -125,6 +134,120 @@ def ping(seconds: float) -> dict:
     }
 
 
+#: One period of the paced round trip, as the bench's tick.
+PERIOD_NS = 1_000_000
+#: The paced sender stops taking messages this long before a deadline (what an
+#: EventsExecutor.spin_once may overrun its timeout by; the plant node's margin too).
+SPIN_MARGIN_NS = 100_000
+#: std_msgs/UInt64 as CDR: the little-endian encapsulation header, then the value.
+CDR_HEADER = b"\x00\x01\x00\x00"
+
+
+def _the_bench_way(priority: int) -> str:
+    """The bench's Fast DDS profile and SCHED_FIFO ``priority`` (before rclpy starts); the policy got."""
+    import os
+
+    from eh_msgs_util.dds_profile import use_bench_profile
+
+    use_bench_profile()
+    if not priority:
+        return "SCHED_OTHER"
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except OSError as exc:
+        return f"SCHED_OTHER (SCHED_FIFO refused: {exc.strerror})"
+    return f"SCHED_FIFO {priority}"
+
+
+def echo(priority: int) -> None:
+    _the_bench_way(priority)
+    import rclpy
+    from std_msgs.msg import UInt64
+
+    from eh_msgs_util.node_runtime import IDLE_SPIN_TIMEOUT_S, make_executor, spin
+    from eh_msgs_util.realtime import FifoGuard
+    from eh_msgs_util.qos import SIGNAL_QOS
+
+    rclpy.init()
+    node = rclpy.create_node("baseline_echo")
+    publisher = node.create_publisher(UInt64, "baseline/answer", SIGNAL_QOS)
+    node.create_subscription(UInt64, "baseline/ask", publisher.publish, SIGNAL_QOS, raw=True)
+    executor = make_executor()
+    executor.add_node(node)
+    guard = FifoGuard()  # a FIFO loop never spins without a bound (Jazzy's EventsExecutor.spin does)
+    try:
+        while rclpy.ok():
+            spin(executor, IDLE_SPIN_TIMEOUT_S)
+            guard.check()
+    except (KeyboardInterrupt, Exception):
+        pass
+    finally:
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+def paced(seconds: float, priority: int) -> dict:
+    """A round trip a period for ``seconds``: latency, and how many answers came after the next deadline."""
+    policy = _the_bench_way(priority)
+    import rclpy
+    from std_msgs.msg import UInt64
+
+    from eh_msgs_util.node_runtime import make_executor
+    from eh_msgs_util.qos import SIGNAL_QOS
+    from eh_msgs_util.realtime import FifoGuard
+
+    rclpy.init()
+    node = rclpy.create_node("baseline_paced")
+    publisher = node.create_publisher(UInt64, "baseline/ask", SIGNAL_QOS)
+    answered: dict[int, int] = {}
+
+    def on_answer(data: bytes) -> None:
+        answered.setdefault(int.from_bytes(data[4:12], "little"), time.monotonic_ns())
+
+    node.create_subscription(UInt64, "baseline/answer", on_answer, SIGNAL_QOS, raw=True)
+    executor = make_executor()
+    executor.add_node(node)
+    deadline_s = time.monotonic() + 30
+    while (publisher.get_subscription_count() < 1 or node.count_publishers("baseline/answer") < 1) \
+            and time.monotonic() < deadline_s:
+        executor.spin_once(timeout_sec=0.05)
+    settle_until = time.monotonic() + 0.5
+    while time.monotonic() < settle_until:
+        executor.spin_once(timeout_sec=0.05)
+    ticks = int(seconds * 1e9 // PERIOD_NS)
+    sent = [0] * ticks
+    missed = 0
+    start_ns = time.monotonic_ns() + PERIOD_NS
+    guard = FifoGuard()
+    for k in range(ticks):
+        guard.check()
+        deadline = start_ns + k * PERIOD_NS
+        while (wait_ns := deadline - time.monotonic_ns() - SPIN_MARGIN_NS) > 0:
+            executor.spin_once(timeout_sec=wait_ns * 1e-9)
+        now = time.monotonic_ns()
+        if now < deadline:
+            time.sleep((deadline - now) * 1e-9)
+        elif now - deadline >= PERIOD_NS:
+            missed += 1
+        sent[k] = time.monotonic_ns()
+        publisher.publish(CDR_HEADER + k.to_bytes(8, "little"))
+    drain_until = time.monotonic() + 0.2
+    while time.monotonic() < drain_until:
+        executor.spin_once(timeout_sec=0.02)
+    node.destroy_node()
+    rclpy.shutdown()
+    rtts = [(answered[k] - sent[k]) * 1e-9 for k in range(ticks) if k in answered]
+    late = sum(1 for k in range(ticks) if answered.get(k, 1 << 62) > start_ns + (k + 1) * PERIOD_NS)
+    return {
+        "scheduling": policy,
+        "round_trips": ticks,
+        "answered": len(rtts),
+        "latency": _percentiles_us(rtts),
+        "late_share": late / ticks if ticks else None,
+        "missed_share": missed / ticks if ticks else None,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     keep_discovery_local()
@@ -135,6 +258,10 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(ping(float(argv[1]))))
     elif what == "pong":
         pong()
+    elif what == "paced":
+        print(json.dumps(paced(float(argv[1]), int(argv[2]))))
+    elif what == "echo":
+        echo(int(argv[1]))
     else:
         print(__doc__, file=sys.stderr)
         return 2

@@ -4,11 +4,15 @@ Every row runs at each load of ``--load`` (default 0 and 2): that many normal-pr
 busy processes (:func:`busy_load`) run beside it, so loaded figures can be compared
 between runs and machines. Rows:
 
-0. the machine itself: how often a busy loop loses its CPU;
+0. the machine itself: how often a busy loop loses its CPU, and the share of the
+   CPUs' time the hypervisor gave elsewhere (``steal`` in ``/proc/stat``) over each
+   load's rows; each real-time row also says its own share;
 1. a bare rclpy node with a 1 kHz timer, at default priority and at SCHED_FIFO 50
    (set before rclpy starts, so that every thread inherits it): rate, period error;
 2. a bare rclpy ping-pong between two processes: round trips/s, latency (the floor
-   for lockstep);
+   for lockstep); and a round trip a millisecond the bench's way (its schedule, raw
+   bytes, EventsExecutor, its Fast DDS profile, FIFO 50/49 where permitted), with none
+   of the bench's work: latency, late answers (the floor of row 3's latency);
 3. the bench in real time, in every combination of scheduling (default, SCHED_FIFO
    50/49 where permitted) and layout (plant, controller and recorder as 3 processes;
    plant and controller composed in one): rate, period error, latency, late commands,
@@ -72,6 +76,26 @@ def cpu_stalls(seconds: float = 3.0, threshold_s: float = 0.002) -> dict:
     }
 
 
+def cpu_times() -> tuple[int, int] | None:
+    """(stolen, total) CPU time of all CPUs since boot, in ticks; None where /proc/stat has no steal field."""
+    try:
+        with open("/proc/stat") as stat:
+            fields = stat.readline().split()
+    except OSError:
+        return None
+    if len(fields) < 9 or fields[0] != "cpu":
+        return None
+    ticks = [int(value) for value in fields[1:9]]  # user nice system idle iowait irq softirq steal
+    return ticks[7], sum(ticks)
+
+
+def stolen_share(before: tuple[int, int] | None, after: tuple[int, int] | None) -> float | None:
+    """The share of the CPUs' time between two :func:`cpu_times` that a virtual machine's host took."""
+    if before is None or after is None or after[1] <= before[1]:
+        return None
+    return (after[0] - before[0]) / (after[1] - before[1])
+
+
 def bare_timer(seconds: float, priority: int = 0) -> dict:
     with claim_domain() as domain:
         return _baseline(["timer", str(seconds), str(priority)], domain.domain_id, seconds + 60)
@@ -90,6 +114,26 @@ def bare_ping_pong(seconds: float) -> dict:
                 pong.wait(10)
             except subprocess.TimeoutExpired:
                 pong.kill()
+
+
+#: The paced round trip's priorities: the plant's and the controller's.
+PACED_PRIORITY = 50
+
+
+def paced_round_trip(seconds: float) -> dict:
+    with claim_domain() as domain:
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain.domain_id))
+        echo = subprocess.Popen([sys.executable, "-m", "eh_bench.benchmarks.baselines", "echo",
+                                 str(PACED_PRIORITY - 1)], env=env,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, preexec_fn=_die_with_parent())
+        try:
+            return _baseline(["paced", str(seconds), str(PACED_PRIORITY)], domain.domain_id, seconds + 60)
+        finally:
+            echo.send_signal(signal.SIGINT)
+            try:
+                echo.wait(10)
+            except subprocess.TimeoutExpired:
+                echo.kill()
 
 
 def bench_run(scenario_name: str, mode: str, seconds: float, work: Path, realtime=None,
@@ -259,8 +303,10 @@ def format_table(results: dict) -> str:
     lines = ["| row | load | figures |", "|---|---|---|"]
     for load in loads:
         c = results["by_load"][str(load)]["cpu_stalls"]
+        steal = results["by_load"][str(load)].get("host_steal_share")
         lines.append(f"| 0. the machine: a busy loop, no ROS | {load} | {c['stalls_per_s']:.0f} stalls > "
-                     f"{c['threshold_ms']:g} ms per s, longest {c['stall_max_ms']:.1f} ms |")
+                     f"{c['threshold_ms']:g} ms per s, longest {c['stall_max_ms']:.1f} ms; the host took "
+                     f"{_share(steal)} % of the CPUs' time over this load's rows |")
     for label, key in (("default priority", "bare_timer"), ("SCHED_FIFO 50", "bare_timer_fifo")):
         for load in loads:
             t = results["by_load"][str(load)][key]
@@ -270,19 +316,25 @@ def format_table(results: dict) -> str:
         p = results["by_load"][str(load)]["bare_ping_pong"]
         lines.append(f"| 2. bare rclpy ping-pong, 2 processes | {load} | {p['round_trips_per_s']:.0f} round trips/s, "
                      f"latency p50 {_us(p['latency'], 'p50_us')} µs, p99 {_us(p['latency'], 'p99_us')} µs |")
+    for load in loads:
+        p = results["by_load"][str(load)].get("paced_round_trip")
+        if p:
+            lines.append(f"| 2. round trip a ms the bench's way, no bench work ({p.get('scheduling')}) | {load} | "
+                         f"latency p50 {_us(p['latency'], 'p50_us')} µs, p99 {_us(p['latency'], 'p99_us')} µs; "
+                         f"late {_share(p.get('late_share'))} %, missed {_share(p.get('missed_share'))} % |")
     lines += ["", f"3. the bench in real time ({results['scenario']}, {results['seconds']:g} s a row; "
               f"targets for FIFO at load {TARGET_LOAD}: "
               + ", ".join(f"{name} <= {bound * 100:g} %" if unit == "%" else f"{name} <= {bound:g} {unit}"
                           for name, _path, bound, unit in TARGETS) + ")", "",
               "| scheduling, layout | load | rate Hz | period error p99 µs | latency p50 µs | latency p99 µs | "
-              "late % | missed % | targets |", "|---|---|---|---|---|---|---|---|---|"]
+              "late % | missed % | host steal % | targets |", "|---|---|---|---|---|---|---|---|---|---|"]
     for label, *_rest in realtime_rows():
         for load in loads:
             r = results["by_load"][str(load)]["realtime"].get(label)
             if r is None:
                 continue
             if r.get("error"):
-                lines.append(f"| {label} | {load} | failed: {r['error'][:80]} | | | | | | |")
+                lines.append(f"| {label} | {load} | failed: {r['error'][:80]} | | | | | | | |")
                 continue
             mark = r.get("targets") or {}
             verdict = "met" if mark.get("met") else "missed: " + ", ".join(mark.get("missed") or [])
@@ -291,7 +343,7 @@ def format_table(results: dict) -> str:
                 f"| {label}{f' ({got})' if got else ''} | {load} | {r.get('achieved_rate_hz') or float('nan'):.1f} | "
                 f"{_us(r.get('period_error'), 'p99_us')} | {_us(r.get('latency'), 'p50_us')} | "
                 f"{_us(r.get('latency'), 'p99_us')} | {_share(r.get('late_share'))} | "
-                f"{_share(r.get('missed_share'))} | {verdict} |")
+                f"{_share(r.get('missed_share'))} | {_share(r.get('host_steal_share'))} | {verdict} |")
     lines += ["", "| row | load | figures |", "|---|---|---|"]
     for load in loads:
         lock = results["by_load"][str(load)]["bench_lockstep"]
@@ -316,10 +368,12 @@ def _scheduling_got(timing: dict) -> str:
 
 
 def _realtime_row(scenario: str, seconds: float, work: Path, realtime, compose: bool, live: bool) -> dict:
+    before = cpu_times()
     try:
         timing = bench_run(scenario, "realtime", seconds, work, realtime=realtime, compose=compose, live=live)
     except Exception as exc:  # one failed row (a run the machine made fail) does not end the benchmark
         return {"error": f"{type(exc).__name__}: {exc}"}
+    timing["host_steal_share"] = stolen_share(before, cpu_times())
     timing["targets"] = check_targets(timing)
     timing["got"] = _scheduling_got(timing)
     return timing
@@ -342,12 +396,13 @@ def run_benchmark(seconds: float, scenario: str, json_path: Path | None, progres
         "by_load": {},
     }
     rows = realtime_rows()
-    steps = 6 + len(rows)
+    steps = 7 + len(rows)
     with tempfile.TemporaryDirectory(prefix="eh-bench-benchmark-") as tmp:
         for load in loads:
             figures: dict = {"realtime": {}}
             results["by_load"][str(load)] = figures
             step = iter(range(1, steps + 1))
+            load_started = cpu_times()
             with busy_load(load):
                 progress(f"[load {load}, {next(step)}/{steps}] CPU stalls of a busy loop, 3 s")
                 figures["cpu_stalls"] = cpu_stalls()
@@ -357,6 +412,8 @@ def run_benchmark(seconds: float, scenario: str, json_path: Path | None, progres
                 figures["bare_timer_fifo"] = bare_timer(seconds, 50)
                 progress(f"[load {load}, {next(step)}/{steps}] bare rclpy ping-pong, {seconds:g} s")
                 figures["bare_ping_pong"] = bare_ping_pong(seconds)
+                progress(f"[load {load}, {next(step)}/{steps}] a round trip a ms the bench's way, {seconds:g} s")
+                figures["paced_round_trip"] = paced_round_trip(seconds)
                 for label, realtime, compose, live in rows:
                     progress(f"[load {load}, {next(step)}/{steps}] bench in real time, {label}, {seconds:g} s")
                     figures["realtime"][label] = _realtime_row(scenario, seconds, Path(tmp), realtime, compose, live)
@@ -364,6 +421,7 @@ def run_benchmark(seconds: float, scenario: str, json_path: Path | None, progres
                 figures["bench_lockstep"] = bench_run(scenario, "lockstep", seconds, Path(tmp))
                 progress(f"[load {load}, {next(step)}/{steps}] plants with their controllers in-process")
                 figures["in_process"] = in_process(min(seconds, 10.0))
+            figures["host_steal_share"] = stolen_share(load_started, cpu_times())
     results["wall_s"] = time.monotonic() - started
     if json_path is not None:
         json_path.parent.mkdir(parents=True, exist_ok=True)
