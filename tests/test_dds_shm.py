@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import os
 import re
@@ -128,7 +129,6 @@ def test_a_killed_participants_files_go_and_a_live_ones_stay(ros_env):
         assert live.poll() is None
     finally:
         live.send_signal(signal.SIGINT)
-        try:
+        with contextlib.suppress(subprocess.TimeoutExpired):
             live.wait(10)
-        except subprocess.TimeoutExpired:
-            live.kill()
+        live.kill()  # nothing once it has ended

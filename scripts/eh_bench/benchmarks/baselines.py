@@ -18,7 +18,8 @@ controller do, with none of the bench's own work: the plant's 1 ms schedule (tak
 messages until just before the deadline, sleep to it, publish), serialized bytes
 published and taken as they are, rclpy's EventsExecutor, the bench's Fast DDS
 profile, and SCHED_FIFO PRIORITY (``paced``) and PRIORITY - 1 (``echo``) set before
-rclpy starts. Their round trip is the floor of the bench's command latency.
+rclpy starts. Their round trip is what the middleware alone costs the bench's
+command latency.
 """
 
 from __future__ import annotations
@@ -237,7 +238,7 @@ def paced(seconds: float, priority: int) -> dict:
     node.destroy_node()
     rclpy.shutdown()
     rtts = [(answered[k] - sent[k]) * 1e-9 for k in range(ticks) if k in answered]
-    late = sum(1 for k in range(ticks) if answered.get(k, 1 << 62) > start_ns + (k + 1) * PERIOD_NS)
+    late = sum(1 for k in range(ticks) if k not in answered or answered[k] > start_ns + (k + 1) * PERIOD_NS)
     return {
         "scheduling": policy,
         "round_trips": ticks,

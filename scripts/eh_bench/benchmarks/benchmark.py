@@ -12,7 +12,7 @@ between runs and machines. Rows:
 2. a bare rclpy ping-pong between two processes: round trips/s, latency (the floor
    for lockstep); and a round trip a millisecond the bench's way (its schedule, raw
    bytes, EventsExecutor, its Fast DDS profile, FIFO 50/49 where permitted), with none
-   of the bench's work: latency, late answers (the floor of row 3's latency);
+   of the bench's work: latency, late answers (what the middleware alone costs row 3);
 3. the bench in real time, in every combination of scheduling (default, SCHED_FIFO
    50/49 where permitted) and layout (plant, controller and recorder as 3 processes;
    plant and controller composed in one): rate, period error, latency, late commands,
@@ -101,39 +101,34 @@ def bare_timer(seconds: float, priority: int = 0) -> dict:
         return _baseline(["timer", str(seconds), str(priority)], domain.domain_id, seconds + 60)
 
 
-def bare_ping_pong(seconds: float) -> dict:
+def _against_a_partner(partner: list[str], args: list[str], timeout_s: float) -> dict:
+    """A baseline that needs a second process answering it (``partner``), both in a domain of their own."""
     with claim_domain() as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain.domain_id))
-        pong = subprocess.Popen([sys.executable, "-m", "eh_bench.benchmarks.baselines", "pong"], env=env,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        answering = subprocess.Popen([sys.executable, "-m", "eh_bench.benchmarks.baselines", *partner], env=env,
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                     preexec_fn=_die_with_parent())
         try:
-            return _baseline(["ping", str(seconds)], domain.domain_id, seconds + 60)
+            return _baseline(args, domain.domain_id, timeout_s)
         finally:
-            pong.send_signal(2)
+            answering.send_signal(signal.SIGINT)
             try:
-                pong.wait(10)
+                answering.wait(10)
             except subprocess.TimeoutExpired:
-                pong.kill()
+                answering.kill()
 
 
-#: The paced round trip's priorities: the plant's and the controller's.
+def bare_ping_pong(seconds: float) -> dict:
+    return _against_a_partner(["pong"], ["ping", str(seconds)], seconds + 60)
+
+
+#: The paced round trip's priorities: the plant's, and one below for the controller's side.
 PACED_PRIORITY = 50
 
 
 def paced_round_trip(seconds: float) -> dict:
-    with claim_domain() as domain:
-        env = dict(os.environ, ROS_DOMAIN_ID=str(domain.domain_id))
-        echo = subprocess.Popen([sys.executable, "-m", "eh_bench.benchmarks.baselines", "echo",
-                                 str(PACED_PRIORITY - 1)], env=env,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, preexec_fn=_die_with_parent())
-        try:
-            return _baseline(["paced", str(seconds), str(PACED_PRIORITY)], domain.domain_id, seconds + 60)
-        finally:
-            echo.send_signal(signal.SIGINT)
-            try:
-                echo.wait(10)
-            except subprocess.TimeoutExpired:
-                echo.kill()
+    return _against_a_partner(["echo", str(PACED_PRIORITY - 1)], ["paced", str(seconds), str(PACED_PRIORITY)],
+                              seconds + 60)
 
 
 def bench_run(scenario_name: str, mode: str, seconds: float, work: Path, realtime=None,
