@@ -391,8 +391,8 @@ def test_bench_launch_arguments(launch_api, share_prefix: Path):
     description = _load(share_prefix / "share/eh_plant_sim/launch/bench.launch.py").generate_launch_description()
     arguments = _arguments(description)
     assert list(arguments) == ["plant_preset", "plant_params", "controller_preset", "controller_params",
-                               "duration_s", "wait_for_state_subscribers", "use_sim_time", "namespace",
-                               "log_level"]
+                               "duration_s", "wait_for_state_subscribers", "wait_for_command_subscribers",
+                               "use_sim_time", "namespace", "log_level"]
     assert all(a.description for a in arguments.values())
     context = _Context({})
     for name, argument in arguments.items():  # in order, as ros2 launch visits them
@@ -400,10 +400,10 @@ def test_bench_launch_arguments(launch_api, share_prefix: Path):
     defaults = context.launch_configurations
     assert defaults["plant_params"] == str(share_prefix / "share/eh_plant_sim/config/guan2008_nominal.yaml")
     assert defaults["controller_params"] == str(share_prefix / "share/eh_controllers/config/asmc_guan2008.yaml")
-    assert {k: defaults[k] for k in ("namespace", "duration_s", "wait_for_state_subscribers", "use_sim_time",
-                                     "log_level")} == {"namespace": "", "duration_s": "0.0",
-                                                       "wait_for_state_subscribers": "1", "use_sim_time": "true",
-                                                       "log_level": "info"}
+    assert {k: defaults[k] for k in ("namespace", "duration_s", "wait_for_state_subscribers",
+                                     "wait_for_command_subscribers", "use_sim_time", "log_level")} == {
+        "namespace": "", "duration_s": "0.0", "wait_for_state_subscribers": "1", "wait_for_command_subscribers": "1",
+        "use_sim_time": "true", "log_level": "info"}
 
 
 def test_bench_launch_starts_plant_and_controller(launch_api, share_prefix: Path):
@@ -419,7 +419,7 @@ def test_bench_launch_starts_plant_and_controller(launch_api, share_prefix: Path
     ]
     assert controller.parameters == [
         ("file", share_prefix / "share/eh_controllers/config/asmc_guan2008.yaml"),
-        ("dict", {"use_sim_time": True}),
+        ("dict", {"use_sim_time": True, "wait_for_command_subscribers": 1}),
     ]
     assert plant.arguments == controller.arguments == ["--ros-args", "--log-level", "info"]
     assert plant.output == controller.output == "screen"
@@ -457,7 +457,8 @@ def test_bench_launch_own_parameter_files(launch_api, share_prefix: Path, tmp_pa
     assert plant.parameters[0] == ("file", plant_file)
     assert plant.effective_parameters() == {"bench": "valve_cylinder", "preset": "mine", "duration_s": 1.5,
                                             "wait_for_state_subscribers": 1}
-    assert controller.effective_parameters() == {"controller": "pid", "use_sim_time": True}
+    assert controller.effective_parameters() == {"controller": "pid", "use_sim_time": True,
+                                                 "wait_for_command_subscribers": 1}
     # The same file keyed for another namespace gives that node nothing: the node key decides.
     [other] = launch(share_prefix / "share/eh_controllers/launch/controller.launch.py",
                      controller_params=str(controller_file), namespace="rig3")
@@ -478,8 +479,8 @@ def test_bench_launch_rejects_bad_arguments(launch_api, share_prefix: Path):
 
 def test_controller_launch(launch_api, share_prefix: Path):
     description = _load(share_prefix / "share/eh_controllers/launch/controller.launch.py").generate_launch_description()
-    assert list(_arguments(description)) == ["controller_preset", "controller_params", "use_sim_time", "namespace",
-                                             "log_level"]
+    assert list(_arguments(description)) == ["controller_preset", "controller_params", "use_sim_time",
+                                             "wait_for_command_subscribers", "namespace", "log_level"]
     [node] = launch(share_prefix / "share/eh_controllers/launch/controller.launch.py",
                     controller_preset="absmc_dz_wang2022", namespace="/rig1")
     assert (node.package, node.executable, node.name, node.namespace) == ("eh_controllers", "controller_node",
@@ -493,14 +494,21 @@ def test_recorder_launch(launch_api, share_prefix: Path, tmp_path: Path):
     path = share_prefix / "share/eh_msgs_util/launch/recorder.launch.py"
     description = _load(path).generate_launch_description()
     arguments = _arguments(description)
-    assert list(arguments) == ["output_dir", "stop_when_run_finished", "namespace", "log_level"]
+    assert list(arguments) == ["output_dir", "stop_when_run_finished", "live_port", "live_host", "live_rate_hz",
+                               "namespace", "log_level"]
     assert arguments["output_dir"].default_value is None  # required
     with pytest.raises(RuntimeError, match="required launch argument 'output_dir'"):
         launch(path)
     [node] = launch(path, output_dir=str(tmp_path / "bag"), namespace="rig1", stop_when_run_finished="false")
     assert (node.package, node.executable, node.name, node.namespace) == ("eh_msgs_util", "recorder_node",
                                                                           "recorder", "rig1")
-    assert node.effective_parameters() == {"output_dir": str(tmp_path / "bag"), "stop_when_run_finished": False}
+    assert node.effective_parameters() == {"output_dir": str(tmp_path / "bag"), "stop_when_run_finished": False,
+                                           "live_port": -1, "live_host": "127.0.0.1", "live_rate_hz": 100.0}
+    [node] = launch(path, output_dir=str(tmp_path / "bag"), live_port="8765", live_rate_hz="25")
+    assert {k: v for k, v in node.effective_parameters().items() if k.startswith("live_")} == {
+        "live_port": 8765, "live_host": "127.0.0.1", "live_rate_hz": 25.0}
+    with pytest.raises(ValueError, match="int"):
+        launch(path, output_dir=str(tmp_path / "bag"), live_port="any")
 
 
 def test_live_launch(launch_api, share_prefix: Path):

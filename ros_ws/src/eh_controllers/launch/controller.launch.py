@@ -24,12 +24,16 @@ Launch arguments:
   controller_params  the controller's parameter file (default: that preset's file)
   namespace          namespace for the node and its relative bench/* topics (default none)
   use_sim_time       follow /clock, which the plant publishes (default true)
+  wait_for_command_subscribers
+                     the controller takes states once this many subscribers are on
+                     bench/command: the plant, plus a recorder if there is one (default 1)
   log_level          debug, info, warn, error or fatal (default info)
 
 The parameter file goes to the node as it is (``--params-file``): the shipped
 ones are keyed ``/**/controller:`` and apply in any namespace; a file of your
 own may use that key, ``/**:``, or the node's full name (``/rig1/controller:``).
-``use_sim_time`` comes after the file and overrides it.
+``use_sim_time`` and ``wait_for_command_subscribers`` come after the file and
+override it.
 
 bench.launch.py in eh_plant_sim includes this file for its controller.
 """
@@ -47,6 +51,8 @@ PACKAGE = "eh_controllers"
 def generate_launch_description():
     arguments, parameters = parameter_arguments(
         ("use_sim_time", "true", bool, "follow /clock published by the plant"),
+        ("wait_for_command_subscribers", "1", int,
+         "subscribers on bench/command the controller waits for (plant, recorder)"),
     )
     return LaunchDescription([
         *preset_arguments("controller", PACKAGE, "asmc_guan2008"),

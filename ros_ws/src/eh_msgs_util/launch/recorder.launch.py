@@ -18,14 +18,19 @@
     ros2 launch eh_msgs_util recorder.launch.py output_dir:=rig1_bag namespace:=rig1
 
 Start it before the bench and tell the plant to wait for it as well as for the
-controller (``ros2 launch eh_plant_sim bench.launch.py wait_for_state_subscribers:=2``),
-so the bag holds the run from its first tick. It closes the bag (index and
+controller, and the controller for it as well as for the plant (``ros2 launch
+eh_plant_sim bench.launch.py wait_for_state_subscribers:=2
+wait_for_command_subscribers:=2``), so the bag holds the run from its first tick. It closes the bag (index and
 ``metadata.yaml``) and exits once the run is over, or on Ctrl-C.
 
 Launch arguments:
   output_dir              the bag directory to create; it must not exist (required)
   namespace               namespace of the bench to record (default none)
   stop_when_run_finished  close the bag and exit once the run is over (default true)
+  live_port               also serve what is recorded live over the Foxglove WebSocket
+                          protocol on this TCP port; 0: any free port (default -1: no live view)
+  live_host               address of the live view (default 127.0.0.1: this machine only)
+  live_rate_hz            rate of the per-tick topics in the live view (default 100.0)
   log_level               debug, info, warn, error or fatal (default info)
 """
 
@@ -40,6 +45,9 @@ def generate_launch_description():
     arguments, parameters = parameter_arguments(
         ("output_dir", None, str, "the bag directory to create (must not exist)"),
         ("stop_when_run_finished", "true", bool, "close the bag and exit once the run is over"),
+        ("live_port", "-1", int, "serve the recording live on this TCP port (0: any free port; -1: no live view)"),
+        ("live_host", "127.0.0.1", str, "address of the live view (127.0.0.1: this machine only)"),
+        ("live_rate_hz", "100.0", float, "rate of the per-tick topics in the live view"),
     )
     return LaunchDescription([
         *arguments,

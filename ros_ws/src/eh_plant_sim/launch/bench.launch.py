@@ -23,8 +23,9 @@
 
 The plant preset chooses the plant (valve, pneumatic or pump cylinder), the
 controller file the law. Record it with ``ros2 launch eh_msgs_util
-recorder.launch.py`` (start it first and give ``wait_for_state_subscribers:=2``)
-or with rosbag2, e.g. ``ros2 bag record -s mcap -a``. The ``eh-bench run``
+recorder.launch.py`` (start it first and give ``wait_for_state_subscribers:=2
+wait_for_command_subscribers:=2``, so that the run starts once the recorder
+hears both the state and the command) or with rosbag2, e.g. ``ros2 bag record -s mcap -a``. The ``eh-bench run``
 command does all of this (plus its recorder and the analysis) without a ROS
 install.
 
@@ -38,6 +39,9 @@ Launch arguments:
   wait_for_state_subscribers
                       the plant starts once this many subscribers are on bench/state:
                       the controller, plus a recorder if there is one (default 1)
+  wait_for_command_subscribers
+                      the controller takes states once this many subscribers are on
+                      bench/command: the plant, plus a recorder if there is one (default 1)
   use_sim_time        the controller follows /clock (default true); the plant is the
                       clock's source and keeps its own tick time either way
   log_level           debug, info, warn, error or fatal (default info)
@@ -46,7 +50,8 @@ The parameter files go to the nodes as they are (``--params-file``). The shipped
 ones are keyed ``/**/plant:`` and ``/**/controller:``, so they apply in any
 namespace; a file of your own may use those keys, ``/**:``, or the node's full
 name (``/rig1/plant:``). ``duration_s`` and ``wait_for_state_subscribers`` come
-after the plant's file and override it.
+after the plant's file and override it, ``use_sim_time`` and
+``wait_for_command_subscribers`` after the controller's.
 """
 
 from launch import LaunchDescription
@@ -72,6 +77,10 @@ def generate_launch_description():
         *preset_arguments("controller", CONTROLLER_PACKAGE, "asmc_guan2008"),
         *arguments,
         DeclareLaunchArgument(
+            "wait_for_command_subscribers", default_value="1",
+            description="subscribers on bench/command the controller waits for (plant, recorder)"
+        ),
+        DeclareLaunchArgument(
             "use_sim_time", default_value="true", description="the controller follows /clock from the plant"
         ),
         namespace_argument(),
@@ -80,5 +89,6 @@ def generate_launch_description():
         bench_node(PACKAGE, "plant_node", "plant", [ParameterFile(LaunchConfiguration("plant_params")), parameters]),
         include(CONTROLLER_PACKAGE, "controller.launch.py",
                 **{name: LaunchConfiguration(name)
-                   for name in ("controller_params", "namespace", "use_sim_time", "log_level")}),
+                   for name in ("controller_params", "namespace", "use_sim_time", "wait_for_command_subscribers",
+                                "log_level")}),
     ])

@@ -15,7 +15,8 @@
 """launch_testing: the installed recorder.launch.py records a bench run into a Jazzy bag.
 
 The recorder and a bench (bench.launch.py, the plant waiting for both the
-controller and the recorder) start in one namespace; the recorder closes its
+controller and the recorder on the state, the controller for both the plant and
+the recorder on the command) start in one namespace; the recorder closes its
 bag and exits once the run is over. After shutdown: every process exited with
 code 0, the bag's metadata.yaml is rosbag2 Jazzy's (version 9, ``ros_distro:
 jazzy``, type hashes), it holds every tick's state and command, and rosbags
@@ -54,7 +55,7 @@ def generate_test_description():
     return LaunchDescription([
         include("eh_msgs_util", "recorder.launch.py", output_dir=str(bag), namespace=NAMESPACE),
         include("eh_plant_sim", "bench.launch.py", namespace=NAMESPACE, duration_s=str(DURATION_S),
-                wait_for_state_subscribers="2"),
+                wait_for_state_subscribers="2", wait_for_command_subscribers="2"),
         launch_testing.actions.ReadyToTest(),
     ]), {"bag": bag}
 
