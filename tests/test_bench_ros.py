@@ -344,3 +344,46 @@ def test_hostile_descriptions_on_the_latched_topics_are_survived_and_the_run_is_
     recording = read_bench_bag(bag)
     assert np.array_equal(recording.state.ticks, np.arange(2000))
     assert np.array_equal(recording.command.ticks, np.arange(2000))
+
+
+def test_a_run_status_from_anyone_saying_finished_mid_run_ends_neither_the_recording_nor_the_controller(
+        tmp_path, ros_domain_id):
+    """Any node may publish on bench/run_status; only the plant publishes states. A stray "finished"
+    while states come (with an old recorder: the bag closed at once and the rest of the run was lost;
+    with an old controller: it stopped answering) is outlasted, said once, and the bag holds every tick."""
+    from std_msgs.msg import String
+
+    from eh_bench.bag.bagio import read_bench_bag
+
+    duration_s = 4.0
+    ticks = round(duration_s * 1000)
+    plant_file, controller_file = _parameter_files(tmp_path, duration_s, seed=2, recorder=True)
+    bag = tmp_path / "bag"
+    rclpy.init()
+    node = rclpy.create_node("spoofing_publisher")
+    status = node.create_publisher(String, topics.RUN_STATUS, qos.LATCHED_QOS)
+    try:
+        with node_processes([
+            ("recorder", "eh_msgs_util.recorder_node", ["-p", f"output_dir:={bag}"]),
+            ("controller", "eh_controllers.controller_node", ["--params-file", str(controller_file)]),
+            ("plant", "eh_plant_sim.plant_node", ["--params-file", str(plant_file)]),
+        ], tmp_path, ros_domain_id) as procs:
+            deadline = time.monotonic() + 60
+            while "starting at tick 0" not in procs["plant"].output():
+                assert time.monotonic() < deadline and procs["plant"].popen.poll() is None, procs["plant"].output()
+                time.sleep(0.02)
+            time.sleep(0.2)  # answered states: the controller takes a status from now on
+            status.publish(String(data='{"state": "finished", "last_tick": 5}'))
+            assert procs["plant"].popen.wait(120) == 0, procs["plant"].output()
+            assert procs["recorder"].popen.wait(60) == 0, procs["recorder"].output()
+            assert procs["controller"].popen.wait(30) == 0, procs["controller"].output()
+            logs = {name: process.output() for name, process in procs.items()}
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+    assert "says the run is 'finished', but states keep coming; recording on" in logs["recorder"], logs["recorder"]
+    assert "says the run is 'finished', but states keep coming; answering on" in logs["controller"]
+    recording = read_bench_bag(bag)
+    assert np.array_equal(recording.state.ticks, np.arange(ticks))
+    assert np.array_equal(recording.command.ticks, np.arange(ticks))
+    assert recording.run_status["state"] == "finished" and recording.run_status["last_tick"] == ticks - 1

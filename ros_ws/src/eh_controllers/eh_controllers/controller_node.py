@@ -21,7 +21,8 @@ reference and the law's adaptive estimates for the same tick
 Time is the plant's (the state's tick), so the law behaves identically in
 lockstep, in real time and in the in-process simulation. It subscribes to the
 state and the run's status, nothing else: never to ``bench/truth``. When the
-plant's run has ended (``bench/run_status``), the node ends too.
+plant's run has ended (``bench/run_status``) and its states have stopped
+(``eh_msgs_util.run_end``: anyone may publish a status), the node ends too.
 
 States are read from their CDR bytes and the three messages go out as CDR bytes
 (``eh_msgs_util.cdr.JointStateCodec``): at 1 kHz, building and converting Python
@@ -83,6 +84,7 @@ from eh_msgs_util.node_runtime import ParameterError, run_node
 from eh_msgs_util.parameters import ParameterNode, plain_value
 from eh_msgs_util.params import param
 from eh_msgs_util.realtime import RealtimeSettings, check_cpu_list
+from eh_msgs_util.run_end import RunEnd, status_refusal
 from eh_msgs_util.timebase import ros_duration, TICK_PERIOD_NS, TICK_PERIOD_S
 from eh_msgs_util.type_check import TopicTypeWatch
 
@@ -179,7 +181,8 @@ class ControllerNode(ParameterNode):
         self._info_pub = self.create_publisher(String, topics.CONTROLLER_INFO, qos.LATCHED_QOS)
         self._events_pub = self.create_publisher(String, topics.EVENTS, qos.EVENTS_QOS)
         self._state_sub: Subscription | None = None
-        self._run_ended = False
+        self._run_end = RunEnd()
+        self._said_contradicted = False
         self._status_sub = self.create_subscription(
             String, topics.RUN_STATUS, self._on_run_status, qos.LATCHED_QOS
         )
@@ -214,7 +217,8 @@ class ControllerNode(ParameterNode):
         self._info_pub.publish(encode_info(self._info()))
 
     def finished(self) -> bool:
-        return self._run_ended
+        last = self._last_state_ns
+        return self._run_end.over(time.monotonic(), None if last is None else last * 1e-9)
 
     def exit_code(self) -> int:
         return 0
@@ -224,14 +228,20 @@ class ControllerNode(ParameterNode):
             publisher.wait_for_all_acked(timeout=ros_duration(1.0))
 
     def _on_run_status(self, msg: String) -> None:
-        """The plant's run has ended (finished, stopped or aborted): nothing left to answer."""
+        """The plant's run has ended (finished, stopped or aborted): nothing left to answer once its states stop.
+
+        Before the first state, a status is a previous run's (latched) and says nothing of this one.
+        """
         try:
-            state = decode_info(msg, "run_status").get("state")
+            status = decode_info(msg, "run_status")
         except ContractError:
             return
-        if state not in (None, "running") and self._last_tick >= 0 and not self._run_ended:
-            self._run_ended = True
-            self.get_logger().info(f"the plant's run is {state}; stopping after tick {self._last_tick}")
+        if self._last_tick < 0 or status_refusal(status) is not None:
+            return
+        first = self._run_end.status is None
+        if self._run_end.take(status, time.monotonic()) and first:
+            self.get_logger().info(f"the plant's run is {status.get('state')}; stopping after tick {self._last_tick} "
+                                   f"once its states have stopped")
 
     def _on_poll(self) -> None:
         wanted = self._settings.wait_for_command_subscribers
@@ -285,13 +295,22 @@ class ControllerNode(ParameterNode):
         skipped = self._last_tick >= 0 and tick > self._last_tick + 1
         self._stats.add(period_s, (done_ns - arrived_ns) * 1e-9, late=skipped)
         self._last_state_ns, self._last_tick = arrived_ns, tick
+        if self._run_end.status is not None and not self._said_contradicted:
+            self._say_if_contradicted(arrived_ns * 1e-9)
         if self._diagnostics_due:  # in the slack after an answer, not in the way of the next one
             self._diagnostics_due = False
             self._publish_diagnostics()
 
+    def _say_if_contradicted(self, last_state_s: float) -> None:
+        said = self._run_end.status
+        if said is not None and self._run_end.contradicted(last_state_s):
+            self._said_contradicted = True
+            self.get_logger().warning(f"bench/run_status says the run is {said.get('state')!r}, "
+                                      f"but states keep coming; answering on")
+
     def _on_diagnostics_timer(self) -> None:
         last = self._last_state_ns
-        if last is not None and time.monotonic_ns() - last < STATES_FLOWING_NS and not self._run_ended:
+        if last is not None and time.monotonic_ns() - last < STATES_FLOWING_NS and self._run_end.status is None:
             self._diagnostics_due = True
         else:
             self._publish_diagnostics()

@@ -39,6 +39,7 @@ import ipaddress
 from collections.abc import Callable
 
 from . import bounded_json, plot_channel, topics
+from .run_end import TERMINAL_STATES
 from .timebase import TICK_PERIOD_NS
 
 #: (topic, ROS message type) of every channel served besides ``/bench/plot``.
@@ -59,7 +60,6 @@ SERVED_TOPICS = (
     (topics.RECORDER_PROGRESS, "std_msgs/msg/UInt64"),
 )
 LATCHED = (topics.PLANT_INFO, topics.CONTROLLER_INFO, topics.RUN_INFO, topics.RUN_STATUS)
-TERMINAL_STATES = ("finished", "aborted", "stopped")
 #: The line logged once it serves; ``eh-bench run --live`` waits for it.
 SERVING = "live view on ws://"
 MAX_EVENTS_KEPT = 1000

@@ -18,7 +18,9 @@ It subscribes to the serialized messages (no decode on the hot path except the
 tick of state and command, which it tracks to count what was lost), writes them
 as they arrive, and closes the bag — index and ``metadata.yaml`` — when the
 plant reports the run over and everything up to its last tick is in, or when
-the process gets SIGINT/SIGTERM. What it received against what the plant sent
+the process gets SIGINT/SIGTERM. A report of the run's end counts only once the
+states have stopped (``eh_msgs_util.run_end``): any node may publish on
+``bench/run_status``, and while states come the run goes on. What it received against what the plant sent
 goes into the bag's ``custom_data`` under ``eh_bench.recorder``.
 
 Every ``PROGRESS_EVERY_TICKS`` it publishes on ``bench/recorder_progress`` the
@@ -67,6 +69,7 @@ from .parameters import ParameterNode
 from .contract import OVERRUN_SKIPPED, TIMING_SIGNALS
 from .params import param
 from .realtime import RealtimeSettings, check_cpu_list
+from .run_end import RunEnd, status_refusal
 from .tick_tracker import TickTracker
 from .timebase import CLOCK_EVERY_TICKS, TICK_PERIOD_NS, TICK_PERIOD_S
 
@@ -91,7 +94,6 @@ RECORDED_TOPICS = tuple(
     )
     for topic in group
 )
-TERMINAL_STATES = ("finished", "aborted", "stopped")
 RECORDER_SUMMARY_KEY = "eh_bench.recorder"
 #: Tracked tick by tick; ``/clock`` comes every ``CLOCK_EVERY_TICKS`` ticks.
 PER_TICK_TOPICS = (topics.STATE, topics.COMMAND, topics.REFERENCE, topics.ESTIMATES, topics.TIMING,
@@ -154,10 +156,13 @@ class RecorderNode(ParameterNode):
         }
         #: Ticks the plant skipped (``overrun_policy: skip``): nothing but their timing was sent.
         self._skipped: set[int] = set()
-        self._final_status: dict | None = None
+        self._run_end = RunEnd()
         self._expected_last_tick: int | None = None
         self._complete_since: float | None = None
-        self._final_status_at = 0.0
+        #: States received by the last poll, and when that count last moved (the states' last arrival, to 50 ms).
+        self._states_counted = 0
+        self._states_moved_at: float | None = None
+        self._said_contradicted = False
         self._done = False
         self._start_plot(settings.plot_rate_hz)
         self._live = self._start_live(settings) if settings.live_port >= 0 else None
@@ -340,22 +345,35 @@ class RecorderNode(ParameterNode):
         except ValueError as exc:
             self.get_logger().error(f"run status: {exc}: {text[:80]!r}")
             return
-        if not isinstance(status, dict):
-            self.get_logger().error(f"run status is not a JSON object: {text[:80]!r}")
+        refusal = status_refusal(status)
+        if refusal is not None:
+            self.get_logger().error(f"run status {refusal}: {text[:80]!r}")
             return
-        if status.get("state") in TERMINAL_STATES:
-            self._final_status = status
-            self._final_status_at = time.monotonic()
+        if self._run_end.take(status, time.monotonic()):
+            self._said_contradicted = False
 
     def _on_poll(self) -> None:
+        now = time.monotonic()
+        counted = self._trackers[topics.STATE].received
+        if counted != self._states_counted:
+            self._states_counted, self._states_moved_at = counted, now
         if not self._stop_when_finished:
             return
-        if self._final_status is None:
+        run_end = self._run_end
+        if run_end.status is None:
             self._close_without_final_status()
             return
-        last_tick = self._final_status.get("last_tick")
+        if not run_end.over(now, self._states_moved_at):
+            # States still come: whoever said the run was over, the plant has not stopped.
+            if run_end.contradicted(self._states_moved_at) and not self._said_contradicted:
+                self._said_contradicted = True
+                self.get_logger().warning(
+                    f"bench/run_status says the run is {run_end.status.get('state')!r}, but states keep coming; "
+                    f"recording on")
+            return
+        last_tick = run_end.status.get("last_tick")
         complete = last_tick is None or last_tick < 0 or self._complete_through(last_tick)
-        if complete or time.monotonic() - self._final_status_at > self._grace_s:
+        if complete or now - run_end.status_at_s > self._grace_s:
             self._done = True
 
     def _close_without_final_status(self) -> None:
@@ -405,11 +423,11 @@ class RecorderNode(ParameterNode):
         summary = {
             "topics": dict(self._bag.counts.items()),
             "ticks": {topic: tracker.summary(self._not_sent(topic)) for topic, tracker in self._trackers.items()},
-            "run_status": self._final_status,
+            "run_status": self._run_end.status,
             "skipped_ticks": len(self._skipped),
             "scheduling": self._scheduling,
         }
-        last_tick = (self._final_status or {}).get("last_tick")
+        last_tick = (self._run_end.status or {}).get("last_tick")
         if isinstance(last_tick, int) and last_tick >= 0:
             summary["expected_ticks"] = last_tick + 1
             summary["complete"] = self._complete_through(last_tick)

@@ -1,0 +1,69 @@
+# Copyright 2026 eh-bench maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""When the plant's run is over, for the nodes that end with it (the recorder, the controller).
+
+The plant says so on ``bench/run_status`` (``{"state": "finished", "last_tick": N, ...}``).
+Any node on the domain can publish there too, and a recorder that believed a
+stray ``{"state": "finished"}`` closed its bag while the run went on: the rest of
+the run was lost. Only the plant publishes states, and a plant whose run is over
+has stopped them. So a terminal status is believed once no state has arrived for
+:data:`STATES_QUIET_S` after it; while states keep coming, the run goes on,
+whatever the status said.
+"""
+
+from __future__ import annotations
+
+#: The states a run ends in (``bench/run_status``'s ``state``).
+TERMINAL_STATES = ("finished", "aborted", "stopped")
+#: How long the states must have stopped before a terminal status is believed:
+#: far more than a tick, and than the pauses of a loaded machine's loop (tens of ms).
+STATES_QUIET_S = 0.25
+
+
+def status_refusal(status: object) -> str | None:
+    """Why a decoded ``bench/run_status`` is not one the plant could have sent; None if it could be."""
+    if not isinstance(status, dict):
+        return "is not a JSON object"
+    last_tick = status.get("last_tick")
+    if last_tick is not None and (isinstance(last_tick, bool) or not isinstance(last_tick, int)):
+        return f"last_tick must be a whole number or null, got {last_tick!r}"
+    return None
+
+
+class RunEnd:
+    """A terminal run status, and whether the states since confirm that the run is over."""
+
+    def __init__(self, quiet_s: float = STATES_QUIET_S) -> None:
+        self.quiet_s = quiet_s
+        self.status: dict | None = None
+        self.status_at_s = 0.0
+
+    def take(self, status: dict, now_s: float) -> bool:
+        """Note a (checked) status received at ``now_s``; whether it is terminal."""
+        if status.get("state") not in TERMINAL_STATES:
+            return False
+        self.status, self.status_at_s = status, now_s
+        return True
+
+    def over(self, now_s: float, last_state_s: float | None) -> bool:
+        """Whether a terminal status came and no state has arrived for ``quiet_s`` since it and since the last."""
+        if self.status is None:
+            return False
+        quiet_from = self.status_at_s if last_state_s is None else max(self.status_at_s, last_state_s)
+        return now_s - quiet_from >= self.quiet_s
+
+    def contradicted(self, last_state_s: float | None) -> bool:
+        """Whether states kept coming for ``quiet_s`` after the terminal status: it was not the plant's last word."""
+        return self.status is not None and last_state_s is not None and last_state_s - self.status_at_s > self.quiet_s
