@@ -288,6 +288,32 @@ def test_recorder_stopped_mid_run_leaves_a_complete_readable_bag(tmp_path, ros_d
     assert np.array_equal(ticks, np.arange(ticks.size))
 
 
+@contextmanager
+def _recorder_and_controller(tmp_path, ros_domain_id, bag, controller_file, matched):
+    """Recorder and controller processes, yielded once each ``(publisher, n)`` of ``matched`` has n subscribers."""
+    with node_processes([
+        ("recorder", "eh_msgs_util.recorder_node", ["-p", f"output_dir:={bag}"]),
+        ("controller", "eh_controllers.controller_node", ["--params-file", str(controller_file)]),
+    ], tmp_path, ros_domain_id) as procs:
+        deadline = time.monotonic() + 60
+        while any(publisher.get_subscription_count() < n for publisher, n in matched):
+            assert time.monotonic() < deadline, "the recorder and the controller did not subscribe"
+            time.sleep(0.05)
+        yield procs
+
+
+def _run_the_plant(procs, tmp_path, ros_domain_id, plant_file, while_running=lambda procs: None) -> dict:
+    """The plant beside ``procs`` until plant, recorder and controller have ended (each with 0); every log."""
+    with node_processes([("plant", "eh_plant_sim.plant_node", ["--params-file", str(plant_file)])],
+                        tmp_path, ros_domain_id) as plant:
+        procs.update(plant)
+        while_running(procs)
+        assert procs["plant"].popen.wait(120) == 0, procs["plant"].output()
+        assert procs["recorder"].popen.wait(60) == 0, procs["recorder"].output()
+        assert procs["controller"].popen.wait(30) == 0, procs["controller"].output()
+        return {name: process.output() for name, process in procs.items()}
+
+
 #: What any node on the domain may put on the bench's latched description topics.
 HOSTILE_DESCRIPTIONS = {  # and what the recorder logs for each on bench/run_status
     "[" * 100_000 + "]" * 100_000: "run status: JSON nested deeper than 64 levels",
@@ -314,14 +340,9 @@ def test_hostile_descriptions_on_the_latched_topics_are_survived_and_the_run_is_
     info, status = (node.create_publisher(String, topic, qos.LATCHED_QOS) for topic in (topics.RUN_INFO,
                                                                                           topics.RUN_STATUS))
     try:
-        with node_processes([
-            ("recorder", "eh_msgs_util.recorder_node", ["-p", f"output_dir:={bag}"]),
-            ("controller", "eh_controllers.controller_node", ["--params-file", str(controller_file)]),
-        ], tmp_path, ros_domain_id) as procs:
+        with _recorder_and_controller(tmp_path, ros_domain_id, bag, controller_file,
+                                      [(status, 2), (info, 1)]) as procs:
             deadline = time.monotonic() + 60
-            while status.get_subscription_count() < 2 or info.get_subscription_count() < 1:
-                assert time.monotonic() < deadline, "the recorder and the controller did not subscribe"
-                time.sleep(0.05)
             # one at a time: a latched topic's readers keep one message
             for text, refusal in HOSTILE_DESCRIPTIONS.items():
                 count = procs["recorder"].output().count(refusal)
@@ -330,12 +351,7 @@ def test_hostile_descriptions_on_the_latched_topics_are_survived_and_the_run_is_
                 while procs["recorder"].output().count(refusal) == count:
                     assert time.monotonic() < deadline, procs["recorder"].output()
                     time.sleep(0.05)
-            with node_processes([("plant", "eh_plant_sim.plant_node", ["--params-file", str(plant_file)])],
-                                tmp_path, ros_domain_id) as plant:
-                procs.update(plant)
-                assert procs["plant"].popen.wait(120) == 0, procs["plant"].output()
-                assert procs["recorder"].popen.wait(60) == 0, procs["recorder"].output()
-                logs = {name: process.output() for name, process in procs.items()}
+            logs = _run_the_plant(procs, tmp_path, ros_domain_id, plant_file)
     finally:
         node.destroy_node()
         rclpy.shutdown()
@@ -362,22 +378,18 @@ def test_a_run_status_from_anyone_saying_finished_mid_run_ends_neither_the_recor
     rclpy.init()
     node = rclpy.create_node("spoofing_publisher")
     status = node.create_publisher(String, topics.RUN_STATUS, qos.LATCHED_QOS)
+    def say_finished_mid_run(procs):
+        deadline = time.monotonic() + 60
+        while "starting at tick 0" not in procs["plant"].output():
+            assert time.monotonic() < deadline and procs["plant"].popen.poll() is None, procs["plant"].output()
+            time.sleep(0.02)
+        time.sleep(0.2)  # answered states: the controller takes a status from now on
+        status.publish(String(data='{"state": "finished", "last_tick": 5}'))
+
     try:
-        with node_processes([
-            ("recorder", "eh_msgs_util.recorder_node", ["-p", f"output_dir:={bag}"]),
-            ("controller", "eh_controllers.controller_node", ["--params-file", str(controller_file)]),
-            ("plant", "eh_plant_sim.plant_node", ["--params-file", str(plant_file)]),
-        ], tmp_path, ros_domain_id) as procs:
-            deadline = time.monotonic() + 60
-            while "starting at tick 0" not in procs["plant"].output():
-                assert time.monotonic() < deadline and procs["plant"].popen.poll() is None, procs["plant"].output()
-                time.sleep(0.02)
-            time.sleep(0.2)  # answered states: the controller takes a status from now on
-            status.publish(String(data='{"state": "finished", "last_tick": 5}'))
-            assert procs["plant"].popen.wait(120) == 0, procs["plant"].output()
-            assert procs["recorder"].popen.wait(60) == 0, procs["recorder"].output()
-            assert procs["controller"].popen.wait(30) == 0, procs["controller"].output()
-            logs = {name: process.output() for name, process in procs.items()}
+        # matched with both first: the status reaches them when it is sent
+        with _recorder_and_controller(tmp_path, ros_domain_id, bag, controller_file, [(status, 2)]) as procs:
+            logs = _run_the_plant(procs, tmp_path, ros_domain_id, plant_file, say_finished_mid_run)
     finally:
         node.destroy_node()
         rclpy.shutdown()

@@ -39,8 +39,11 @@ def test_states_that_keep_coming_after_a_terminal_status_keep_the_run_going_and_
         assert not run_end.over(now, last_state)
     assert run_end.contradicted(last_state)
     assert not run_end.contradicted(100.0 + STATES_QUIET_S / 2)
+    assert run_end.newly_contradicted(last_state) == "bench/run_status says the run is 'finished', but states keep coming"
+    assert run_end.newly_contradicted(last_state) is None  # said once
     run_end.take({"state": "finished", "last_tick": 1999}, 101.0)  # the plant's own, later: the latest counts
     assert run_end.status == {"state": "finished", "last_tick": 1999} and not run_end.contradicted(last_state)
+    assert run_end.newly_contradicted(101.0 + 2 * STATES_QUIET_S) is not None  # a new status is judged anew
     assert run_end.over(101.0 + STATES_QUIET_S, last_state)
 
 

@@ -41,16 +41,21 @@ def _percentiles_us(values) -> dict:
     return {"p50_us": float(p50 * 1e6), "p99_us": float(p99 * 1e6), "max_us": float(values.max() * 1e6)}
 
 
-def timer(seconds: float, priority: int = 0) -> dict:
+def _fifo(priority: int) -> str:
+    """SCHED_FIFO ``priority`` for this process (0: none), before rclpy starts its threads; the policy got."""
     import os
 
-    policy = "SCHED_OTHER"
-    if priority:
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-            policy = f"SCHED_FIFO {priority}"
-        except OSError as exc:
-            policy = f"SCHED_OTHER (SCHED_FIFO refused: {exc.strerror})"
+    if not priority:
+        return "SCHED_OTHER"
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except OSError as exc:
+        return f"SCHED_OTHER (SCHED_FIFO refused: {exc.strerror})"
+    return f"SCHED_FIFO {priority}"
+
+
+def timer(seconds: float, priority: int = 0) -> dict:
+    policy = _fifo(priority)
     import rclpy
 
     rclpy.init()
@@ -146,18 +151,10 @@ CDR_HEADER = b"\x00\x01\x00\x00"
 
 def _the_bench_way(priority: int) -> str:
     """The bench's Fast DDS profile and SCHED_FIFO ``priority`` (before rclpy starts); the policy got."""
-    import os
-
     from eh_msgs_util.dds_profile import use_bench_profile
 
     use_bench_profile()
-    if not priority:
-        return "SCHED_OTHER"
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-    except OSError as exc:
-        return f"SCHED_OTHER (SCHED_FIFO refused: {exc.strerror})"
-    return f"SCHED_FIFO {priority}"
+    return _fifo(priority)
 
 
 def echo(priority: int) -> None:

@@ -266,15 +266,10 @@ def in_process(seconds: float) -> list[dict]:
 def dds_settings() -> str:
     """Which Fast DDS settings the bench's nodes start with here (``eh_msgs_util.dds_profile``);
     the bare baselines always run with the middleware's defaults."""
-    from eh_msgs_util.dds_profile import (
-        FAST_DDS_IMPLEMENTATIONS,
-        PROFILE_VARIABLES,
-        SWITCH_VARIABLE,
-    )
+    from eh_msgs_util.dds_profile import PROFILE_VARIABLES, SWITCH_VARIABLE, uses_fast_dds
 
-    rmw = os.environ.get("RMW_IMPLEMENTATION") or "rmw_fastrtps_cpp"
-    if rmw not in FAST_DDS_IMPLEMENTATIONS:
-        return f"{rmw} (no bench profile)"
+    if not uses_fast_dds():
+        return f"{os.environ['RMW_IMPLEMENTATION']} (no bench profile)"
     for name in PROFILE_VARIABLES:
         if os.environ.get(name):
             return f"Fast DDS, the user's profile ({name})"

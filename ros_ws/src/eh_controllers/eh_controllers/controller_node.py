@@ -182,7 +182,6 @@ class ControllerNode(ParameterNode):
         self._events_pub = self.create_publisher(String, topics.EVENTS, qos.EVENTS_QOS)
         self._state_sub: Subscription | None = None
         self._run_end = RunEnd()
-        self._said_contradicted = False
         self._status_sub = self.create_subscription(
             String, topics.RUN_STATUS, self._on_run_status, qos.LATCHED_QOS
         )
@@ -295,18 +294,13 @@ class ControllerNode(ParameterNode):
         skipped = self._last_tick >= 0 and tick > self._last_tick + 1
         self._stats.add(period_s, (done_ns - arrived_ns) * 1e-9, late=skipped)
         self._last_state_ns, self._last_tick = arrived_ns, tick
-        if self._run_end.status is not None and not self._said_contradicted:
-            self._say_if_contradicted(arrived_ns * 1e-9)
+        if self._run_end.status is not None:
+            contradiction = self._run_end.newly_contradicted(arrived_ns * 1e-9)
+            if contradiction is not None:
+                self.get_logger().warning(f"{contradiction}; answering on")
         if self._diagnostics_due:  # in the slack after an answer, not in the way of the next one
             self._diagnostics_due = False
             self._publish_diagnostics()
-
-    def _say_if_contradicted(self, last_state_s: float) -> None:
-        said = self._run_end.status
-        if said is not None and self._run_end.contradicted(last_state_s):
-            self._said_contradicted = True
-            self.get_logger().warning(f"bench/run_status says the run is {said.get('state')!r}, "
-                                      f"but states keep coming; answering on")
 
     def _on_diagnostics_timer(self) -> None:
         last = self._last_state_ns

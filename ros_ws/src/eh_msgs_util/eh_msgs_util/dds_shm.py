@@ -114,10 +114,7 @@ def remove_zombie_files(directory: Path = SHM_DIRECTORY, min_age_s: float = MIN_
         companions = [directory / f"sem.{data_name}_mutex"] if is_port else []
         try:
             for path in [directory / data_name, *companions, *lock_files]:
-                try:
-                    path.unlink()
-                except FileNotFoundError:
-                    pass
+                path.unlink(missing_ok=True)
         except OSError:
             continue  # another user's files: not ours to remove
         (removed.ports if is_port else removed.segments).append(data_name)

@@ -442,13 +442,11 @@ def install(owner: _Derived, new: Any, changes: Mapping[str, Any]) -> dict[str, 
     owner.params = new
     try:
         owner._derive()
-    except ArithmeticError as exc:
+    except BaseException as exc:
         owner.params = old
         owner._derive()
-        raise _underivable(changes, exc) from None
-    except BaseException:
-        owner.params = old
-        owner._derive()
+        if isinstance(exc, ArithmeticError):
+            raise _underivable(changes, exc) from None
         raise
     return previous
 

@@ -20,8 +20,9 @@ as they arrive, and closes the bag — index and ``metadata.yaml`` — when the
 plant reports the run over and everything up to its last tick is in, or when
 the process gets SIGINT/SIGTERM. A report of the run's end counts only once the
 states have stopped (``eh_msgs_util.run_end``): any node may publish on
-``bench/run_status``, and while states come the run goes on. What it received against what the plant sent
-goes into the bag's ``custom_data`` under ``eh_bench.recorder``.
+``bench/run_status``, and while states come the run goes on. What it received
+against what the plant sent goes into the bag's ``custom_data`` under
+``eh_bench.recorder``.
 
 Every ``PROGRESS_EVERY_TICKS`` it publishes on ``bench/recorder_progress`` the
 last tick up to which it holds both state and command; a lockstep plant waits
@@ -162,7 +163,6 @@ class RecorderNode(ParameterNode):
         #: States received by the last poll, and when that count last moved (the states' last arrival, to 50 ms).
         self._states_counted = 0
         self._states_moved_at: float | None = None
-        self._said_contradicted = False
         self._done = False
         self._start_plot(settings.plot_rate_hz)
         self._live = self._start_live(settings) if settings.live_port >= 0 else None
@@ -349,8 +349,7 @@ class RecorderNode(ParameterNode):
         if refusal is not None:
             self.get_logger().error(f"run status {refusal}: {text[:80]!r}")
             return
-        if self._run_end.take(status, time.monotonic()):
-            self._said_contradicted = False
+        self._run_end.take(status, time.monotonic())
 
     def _on_poll(self) -> None:
         now = time.monotonic()
@@ -365,11 +364,9 @@ class RecorderNode(ParameterNode):
             return
         if not run_end.over(now, self._states_moved_at):
             # States still come: whoever said the run was over, the plant has not stopped.
-            if run_end.contradicted(self._states_moved_at) and not self._said_contradicted:
-                self._said_contradicted = True
-                self.get_logger().warning(
-                    f"bench/run_status says the run is {run_end.status.get('state')!r}, but states keep coming; "
-                    f"recording on")
+            contradiction = run_end.newly_contradicted(self._states_moved_at)
+            if contradiction is not None:
+                self.get_logger().warning(f"{contradiction}; recording on")
             return
         last_tick = run_end.status.get("last_tick")
         complete = last_tick is None or last_tick < 0 or self._complete_through(last_tick)

@@ -49,12 +49,14 @@ class RunEnd:
         self.quiet_s = quiet_s
         self.status: dict | None = None
         self.status_at_s = 0.0
+        self._contradiction_said = False
 
     def take(self, status: dict, now_s: float) -> bool:
         """Note a (checked) status received at ``now_s``; whether it is terminal."""
         if status.get("state") not in TERMINAL_STATES:
             return False
         self.status, self.status_at_s = status, now_s
+        self._contradiction_said = False
         return True
 
     def over(self, now_s: float, last_state_s: float | None) -> bool:
@@ -67,3 +69,10 @@ class RunEnd:
     def contradicted(self, last_state_s: float | None) -> bool:
         """Whether states kept coming for ``quiet_s`` after the terminal status: it was not the plant's last word."""
         return self.status is not None and last_state_s is not None and last_state_s - self.status_at_s > self.quiet_s
+
+    def newly_contradicted(self, last_state_s: float | None) -> str | None:
+        """What to say, once per terminal status, when :meth:`contradicted` first holds; else None."""
+        if self._contradiction_said or self.status is None or not self.contradicted(last_state_s):
+            return None
+        self._contradiction_said = True
+        return f"bench/run_status says the run is {self.status.get('state')!r}, but states keep coming"
