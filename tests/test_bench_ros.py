@@ -289,10 +289,10 @@ def test_recorder_stopped_mid_run_leaves_a_complete_readable_bag(tmp_path, ros_d
 
 
 @contextmanager
-def _recorder_and_controller(tmp_path, ros_domain_id, bag, controller_file, matched):
+def _recorder_and_controller(tmp_path, ros_domain_id, bag, controller_file, matched, recorder_args=()):
     """Recorder and controller processes, yielded once each ``(publisher, n)`` of ``matched`` has n subscribers."""
     with node_processes([
-        ("recorder", "eh_msgs_util.recorder_node", ["-p", f"output_dir:={bag}"]),
+        ("recorder", "eh_msgs_util.recorder_node", ["-p", f"output_dir:={bag}", *recorder_args]),
         ("controller", "eh_controllers.controller_node", ["--params-file", str(controller_file)]),
     ], tmp_path, ros_domain_id) as procs:
         deadline = time.monotonic() + 60
@@ -321,6 +321,7 @@ HOSTILE_DESCRIPTIONS = {  # and what the recorder logs for each on bench/run_sta
     "[1, 2]": "run status is not a JSON object: '[1, 2]'",
     '"finished"': "run status is not a JSON object: '\"finished\"'",
     "not json": "run status: not valid JSON (Expecting value at offset 0): 'not json'",
+    '{"state": "finished"}': "run status is 'finished' but names no last_tick: '{\"state\": \"finished\"}'",
 }
 
 
@@ -393,9 +394,51 @@ def test_a_run_status_from_anyone_saying_finished_mid_run_ends_neither_the_recor
     finally:
         node.destroy_node()
         rclpy.shutdown()
-    assert "says the run is 'finished', but states keep coming; recording on" in logs["recorder"], logs["recorder"]
-    assert "says the run is 'finished', but states keep coming; answering on" in logs["controller"]
+    assert "says the run is 'finished' after tick 5, but states keep coming; recording on" in logs["recorder"], \
+        logs["recorder"]
+    assert "says the run is 'finished' after tick 5, but states keep coming; answering on" in logs["controller"]
     recording = read_bench_bag(bag)
+    assert np.array_equal(recording.state.ticks, np.arange(ticks))
+    assert np.array_equal(recording.command.ticks, np.arange(ticks))
+    assert recording.run_status["state"] == "finished" and recording.run_status["last_tick"] == ticks - 1
+
+
+def test_a_run_status_saying_finished_before_the_run_does_not_close_a_recorder_started_first(
+        tmp_path, ros_domain_id):
+    """A recorder started before its plant (by launch, say) hears a latched "finished" from elsewhere
+    (another run's plant still flushing, a stray `ros2 topic pub`). With an old recorder the bag closed,
+    empty, after the grace time and the run that followed was lost; now it says so once and records
+    the run whole."""
+    from std_msgs.msg import String
+
+    from eh_bench.bag.bagio import read_bench_bag
+
+    duration_s = 1.0
+    grace_s = 0.5
+    plant_file, controller_file = _parameter_files(tmp_path, duration_s, seed=4, recorder=True)
+    bag = tmp_path / "bag"
+    rclpy.init()
+    node = rclpy.create_node("elsewhere")
+    status = node.create_publisher(String, topics.RUN_STATUS, qos.LATCHED_QOS)
+    try:
+        with _recorder_and_controller(tmp_path, ros_domain_id, bag, controller_file, [(status, 2)],
+                                      recorder_args=["-p", f"finish_grace_s:={grace_s}"]) as procs:
+            status.publish(String(data='{"state": "finished", "last_tick": 5}'))
+            said = "says the run is 'finished' after tick 5, but no state has arrived; recording on"
+            deadline = time.monotonic() + 30
+            while said not in procs["recorder"].output():
+                assert time.monotonic() < deadline, procs["recorder"].output()
+                time.sleep(0.05)
+            # past the grace time and the quiet time: an old recorder would have closed by now
+            time.sleep(grace_s + 1.0)
+            assert procs["recorder"].popen.poll() is None, procs["recorder"].output()
+            logs = _run_the_plant(procs, tmp_path, ros_domain_id, plant_file)
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+    assert logs["recorder"].count(said) == 1, logs["recorder"]
+    recording = read_bench_bag(bag)
+    ticks = round(duration_s * 1000)
     assert np.array_equal(recording.state.ticks, np.arange(ticks))
     assert np.array_equal(recording.command.ticks, np.arange(ticks))
     assert recording.run_status["state"] == "finished" and recording.run_status["last_tick"] == ticks - 1

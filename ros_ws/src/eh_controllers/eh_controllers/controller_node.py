@@ -295,7 +295,7 @@ class ControllerNode(ParameterNode):
         self._stats.add(period_s, (done_ns - arrived_ns) * 1e-9, late=skipped)
         self._last_state_ns, self._last_tick = arrived_ns, tick
         if self._run_end.status is not None:
-            contradiction = self._run_end.newly_contradicted(arrived_ns * 1e-9)
+            contradiction = self._run_end.refute(arrived_ns * 1e-9)
             if contradiction is not None:
                 self.get_logger().warning(f"{contradiction}; answering on")
         if self._diagnostics_due:  # in the slack after an answer, not in the way of the next one

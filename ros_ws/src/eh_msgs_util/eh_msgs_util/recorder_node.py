@@ -363,8 +363,8 @@ class RecorderNode(ParameterNode):
             self._close_without_final_status()
             return
         if not run_end.over(now, self._states_moved_at):
-            # States still come: whoever said the run was over, the plant has not stopped.
-            contradiction = run_end.newly_contradicted(self._states_moved_at)
+            # States still come (or none has come yet): whoever said the run was over, it is not.
+            contradiction = run_end.refute(self._states_moved_at)
             if contradiction is not None:
                 self.get_logger().warning(f"{contradiction}; recording on")
             return

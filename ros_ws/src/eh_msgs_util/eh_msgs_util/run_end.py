@@ -19,8 +19,16 @@ Any node on the domain can publish there too, and a recorder that believed a
 stray ``{"state": "finished"}`` closed its bag while the run went on: the rest of
 the run was lost. Only the plant publishes states, and a plant whose run is over
 has stopped them. So a terminal status is believed once no state has arrived for
-:data:`STATES_QUIET_S` after it; while states keep coming, the run goes on,
-whatever the status said.
+:data:`STATES_QUIET_S` after it. One that states outlast by that time is
+dropped: the run goes on, and a later pause in the states cannot make it true.
+
+Before the first state, a terminal status that names a published tick
+(``last_tick`` >= 0) is not believed at all: it speaks of states this node never
+got, so of another run (a plant still flushing its latched status) or of nobody.
+Believing it closed a recorder started before its plant, which then lost the
+whole run. The plant's own end before tick 0 (no controller came) says
+``last_tick: -1`` and is believed. Every terminal status the plant sends names
+its last tick, so one without is refused.
 """
 
 from __future__ import annotations
@@ -39,40 +47,64 @@ def status_refusal(status: object) -> str | None:
     last_tick = status.get("last_tick")
     if last_tick is not None and (isinstance(last_tick, bool) or not isinstance(last_tick, int)):
         return f"last_tick must be a whole number or null, got {last_tick!r}"
+    if last_tick is None and status.get("state") in TERMINAL_STATES:
+        return f"is {status.get('state')!r} but names no last_tick"
     return None
 
 
 class RunEnd:
-    """A terminal run status, and whether the states since confirm that the run is over."""
+    """The terminal run status not yet refuted by the states, and whether they confirm that the run is over."""
 
     def __init__(self, quiet_s: float = STATES_QUIET_S) -> None:
         self.quiet_s = quiet_s
         self.status: dict | None = None
         self.status_at_s = 0.0
-        self._contradiction_said = False
+        self._unseen_said = False
 
     def take(self, status: dict, now_s: float) -> bool:
         """Note a (checked) status received at ``now_s``; whether it is terminal."""
         if status.get("state") not in TERMINAL_STATES:
             return False
         self.status, self.status_at_s = status, now_s
-        self._contradiction_said = False
+        self._unseen_said = False
         return True
 
     def over(self, now_s: float, last_state_s: float | None) -> bool:
-        """Whether a terminal status came and no state has arrived for ``quiet_s`` since it and since the last."""
-        if self.status is None:
+        """Whether a terminal status came and no state has arrived for ``quiet_s`` since it and since the last.
+
+        ``last_state_s`` None: no state has arrived yet.
+        """
+        if self.status is None or self.unseen(last_state_s):
             return False
         quiet_from = self.status_at_s if last_state_s is None else max(self.status_at_s, last_state_s)
         return now_s - quiet_from >= self.quiet_s
+
+    def unseen(self, last_state_s: float | None) -> bool:
+        """Whether the terminal status names a published tick, and no state has arrived: not this node's run."""
+        if self.status is None or last_state_s is not None:
+            return False
+        last_tick = self.status.get("last_tick")
+        return isinstance(last_tick, int) and last_tick >= 0
 
     def contradicted(self, last_state_s: float | None) -> bool:
         """Whether states kept coming for ``quiet_s`` after the terminal status: it was not the plant's last word."""
         return self.status is not None and last_state_s is not None and last_state_s - self.status_at_s > self.quiet_s
 
-    def newly_contradicted(self, last_state_s: float | None) -> str | None:
-        """What to say, once per terminal status, when :meth:`contradicted` first holds; else None."""
-        if self._contradiction_said or self.status is None or not self.contradicted(last_state_s):
+    def refute(self, last_state_s: float | None) -> str | None:
+        """What to say when the states refute the terminal status; else None.
+
+        A contradicted status is dropped, so that a later pause in the states (a loaded
+        machine's) cannot make it true after all; an unseen one is said once and kept,
+        until this run's states contradict it too.
+        """
+        if self.status is None:
             return None
-        self._contradiction_said = True
-        return f"bench/run_status says the run is {self.status.get('state')!r}, but states keep coming"
+        status = self.status
+        said = f"bench/run_status says the run is {status.get('state')!r} after tick {status.get('last_tick')}"
+        if self.contradicted(last_state_s):
+            self.status = None
+            return f"{said}, but states keep coming"
+        if self.unseen(last_state_s) and not self._unseen_said:
+            self._unseen_said = True
+            return f"{said}, but no state has arrived"
+        return None
