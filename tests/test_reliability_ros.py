@@ -24,6 +24,7 @@ from eh_msgs_util.contract import (
     state_layout,
     timing_layout,
 )
+from eh_plant_sim.plant_node import RECORDER_WINDOW_TICKS
 from rosnodes import node_processes, spin_until
 
 pytestmark = pytest.mark.ros
@@ -323,3 +324,65 @@ def test_a_command_for_a_tick_not_yet_published_is_refused_and_cannot_lock_the_c
     stalls = sum(1 for a, b in zip(answered_at, answered_at[1:]) if b - a > 0.025)
     assert trips <= stalls, (trips, stalls, log)
     assert status["stale_commands"] < 200
+
+
+def test_a_recorder_progress_for_a_tick_not_yet_published_is_refused_and_the_plant_still_waits(
+        tmp_path, ros_domain_id):
+    """One stray `bench/recorder_progress` of 2**64 - 1 (anyone may publish there) in lockstep, where the
+    plant waits for a recorder that holds nothing: refused and counted, and the plant goes on waiting.
+    Kept, it ended the wait for the rest of the run (before: all 1000 ticks ran past a silent recorder)."""
+    from std_msgs.msg import UInt64
+
+    stray = 2**64 - 1
+    sent = []
+
+    def policy(tick):
+        if tick >= 100 and not sent and progress.get_subscription_count() >= 1:
+            progress.publish(UInt64(data=stray))
+            sent.append(tick)
+        return 0.0
+
+    probe = Probe(policy)
+    progress = probe.node.create_publisher(UInt64, topics.RECORDER_PROGRESS, qos.SIGNAL_QOS)
+    # a recorder's subscriptions, which the plant waits for; its progress never comes
+    probe.node.create_subscription(JointState, topics.TRUTH, lambda _m: None, qos.SIGNAL_QOS)
+    try:
+        with node_processes([_plant(1.0, "-p", "wait_for_recorder:=true", "-p", "command_timeout_s:=1.0")],
+                            tmp_path, ros_domain_id) as procs:
+            assert probe.spin_until(probe.finished, 60), procs["plant"].output()
+            assert procs["plant"].popen.wait(30) != 0
+            log = procs["plant"].output()
+    finally:
+        probe.close()
+    assert sent and sent[0] < RECORDER_WINDOW_TICKS, "the stray progress was not sent before the plant's window ran out"
+    status = probe.statuses[-1]
+    assert status["state"] == "aborted" and status["future_progress"] == 1, status
+    assert log.count(f"rejected recorder progress up to tick {stray}, which has not been published yet") == 1, log
+    assert "the recorder reported nothing for 1 s (it holds up to tick -1)" in log, log
+    # held at the window's edge: no state beyond what a recorder holding nothing allows
+    assert max(s.tick for s in probe.states) < RECORDER_WINDOW_TICKS, max(s.tick for s in probe.states)
+
+
+def test_a_lockstep_plant_times_its_first_command_from_the_first_state_not_from_its_start_up(
+        tmp_path, ros_domain_id):
+    """A controller that comes later than ``command_timeout_s`` after the plant (started by hand, or a slow
+    machine), and takes a moment over its first answer: the run goes on. Before, the plant timed that
+    answer from its own start-up and aborted at tick 0 ("no command for 1 s")."""
+    first_answer_s = 0.3
+
+    def policy(tick):
+        if tick == 0:
+            time.sleep(first_answer_s)
+        return 0.0
+
+    with node_processes([_plant(0.2, "-p", "command_timeout_s:=1.0")], tmp_path, ros_domain_id) as procs:
+        time.sleep(1.5)  # the plant waits for its controller for longer than command_timeout_s
+        probe = Probe(policy)
+        try:
+            assert probe.spin_until(probe.finished, 60), procs["plant"].output()
+            code = procs["plant"].popen.wait(30)
+            log = procs["plant"].output()
+        finally:
+            probe.close()
+    assert code == 0, log
+    assert probe.statuses[-1]["state"] == "finished" and probe.statuses[-1]["last_tick"] == 199, log

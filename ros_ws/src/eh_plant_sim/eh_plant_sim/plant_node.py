@@ -53,7 +53,11 @@ What happens within a tick (events, sampling, the command held, the step) is
 ``plant_tick.PlantTick``, which the in-process simulation calls too.
 
 A command answering a tick whose state has not been published yet is refused
-and counted (``future_commands`` in ``bench/run_status``).
+and counted (``future_commands`` in ``bench/run_status``); so is a recorder's
+progress that claims such a tick (``future_progress``): any node may publish on
+``bench/recorder_progress``, and a stray ``2**64 - 1`` there would otherwise end
+the lockstep plant's wait for its recorder for the rest of the run, which under
+load then lost what the recorder could not keep up with.
 
 The per-tick messages go out as CDR bytes built directly
 (``eh_msgs_util.cdr.JointStateCodec``, the same bytes rclpy would serialize) and
@@ -327,6 +331,7 @@ class PlantNode(ParameterNode):
         self._rejected: set[str] = set()
         self._stale_commands = 0
         self._future_commands = 0
+        self._future_progress = 0
         self._created = time.monotonic()
         self._last_progress = self._created
         self._last_command_at = self._created
@@ -397,19 +402,20 @@ class PlantNode(ParameterNode):
                 )
                 self._finish("aborted", EXIT_START_TIMEOUT)
         elif not self._realtime:
-            if now - self._last_command_at > self._settings.command_timeout_s:
-                self.get_logger().error(
-                    f"no command for {self._settings.command_timeout_s:g} s (tick {self._tick}); "
-                    "stopping the run"
-                )
-                self._finish("aborted", EXIT_COMMAND_TIMEOUT)
-            elif self._held_for_recorder:
+            # Held for the recorder, no state is out, so no command is due: the recorder is late.
+            if self._held_for_recorder:
                 if now - self._last_progress > self._settings.command_timeout_s:
                     self.get_logger().error(
                         f"the recorder reported nothing for {self._settings.command_timeout_s:g} s "
                         f"(it holds up to tick {self._recorder_tick}); stopping the run"
                     )
                     self._finish("aborted", EXIT_COMMAND_TIMEOUT)
+            elif now - self._last_command_at > self._settings.command_timeout_s:
+                self.get_logger().error(
+                    f"no command for {self._settings.command_timeout_s:g} s (tick {self._tick}); "
+                    "stopping the run"
+                )
+                self._finish("aborted", EXIT_COMMAND_TIMEOUT)
             elif now - self._last_progress > self._watchdog_s:
                 now_ns = time.monotonic_ns()
                 self._advance(now_ns, now_ns, watchdog=True)
@@ -449,7 +455,8 @@ class PlantNode(ParameterNode):
         self._run_info_pub.publish(encode_info(self._run_info))
         self._running = True
         self._publish_status("running")
-        self._last_progress = time.monotonic()
+        # the wait for a command begins with the first state, however long the subscribers took
+        self._last_progress = self._last_command_at = time.monotonic()
         self.get_logger().info("subscribers matched; starting at tick 0")
         self._start_ns = time.monotonic_ns()
         self._apply_due_events()
@@ -471,7 +478,7 @@ class PlantNode(ParameterNode):
             self.get_logger().info(
                 f"finished after {self._tick} ticks ({self._tick * TICK_PERIOD_S:g} s simulated); "
                 f"commands rejected: {self._guard.summary()}, stale: {self._stale_commands}, "
-                f"future: {self._future_commands}, "
+                f"future: {self._future_commands}, future recorder progress: {self._future_progress}, "
                 f"late: {self._stats.total_late}"
             )
 
@@ -709,10 +716,20 @@ class PlantNode(ParameterNode):
             self._publish_diagnostics()
 
     def _on_recorder_progress(self, msg: UInt64) -> None:
-        self._recorder_tick = max(self._recorder_tick, int(msg.data))
+        held = int(msg.data)
+        if held > self._tick:  # no recorder holds a state that was not published
+            self._future_progress += 1
+            if self._future_progress == 1:
+                self.get_logger().warning(
+                    f"rejected recorder progress up to tick {held}, which has not been published yet "
+                    f"(the current tick is {self._tick}); further ones are counted in bench/run_status"
+                )
+            return
+        self._recorder_tick = max(self._recorder_tick, held)
         if self._held_for_recorder and self._tick - self._recorder_tick <= RECORDER_WINDOW_TICKS:
             self._held_for_recorder = False
-            self._last_progress = time.monotonic()
+            # the state goes out now: from now on a command is due
+            self._last_progress = self._last_command_at = time.monotonic()
             self._publish_state(self._held_record)
 
     def _publish_state(self, record: TickRecord | None = None) -> None:
@@ -817,6 +834,7 @@ class PlantNode(ParameterNode):
         status["commands_rejected"] = self._guard.counts()
         status["stale_commands"] = self._stale_commands
         status["future_commands"] = self._future_commands
+        status["future_progress"] = self._future_progress
         status["watchdog_trips"] = self._watchdog_trips
         status["missed_ticks"] = self._missed_ticks
         status["fifo_pauses"] = self._fifo_guard.pauses if self._fifo_guard is not None else 0
