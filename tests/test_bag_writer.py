@@ -18,7 +18,10 @@ from pathlib import Path
 import pytest
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from mcap.exceptions import EndOfFile
 from mcap.reader import make_reader
+from mcap.records import Message
+from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.duration import Duration
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -175,3 +178,39 @@ def test_an_existing_directory_is_refused(tmp_path: Path):
     (tmp_path / "taken").mkdir()
     with pytest.raises(FileExistsError, match="already exists"):
         BagWriter(tmp_path / "taken")
+
+
+def test_a_write_the_file_system_refuses_stops_the_bag_and_keeps_what_it_holds(mount):
+    """A full disk: the refused write and every later one are dropped and counted, closing raises nothing
+    and writes no metadata.yaml (its counts would name messages the file does not hold), and the MCAP
+    reads to its last whole chunk, a prefix of what was written."""
+    import errno
+
+    import numpy as np
+
+    path = mount("size=3m") / "bag"
+    bag = BagWriter(path)
+    bag.add_topic("/rig/bench/state", *TOPICS["/rig/bench/state"])
+    noise = np.random.default_rng(1).standard_normal((20_000, 60))  # incompressible: chunks as large as written
+    tick = 0
+    while bag.failure is None:
+        assert tick < noise.shape[0], "the file system took every write"
+        state = JointState(name=["tick"], position=[float(tick), *noise[tick]])
+        bag.write("/rig/bench/state", 1_000_000 * tick, serialize_message(state))
+        tick += 1
+    assert bag.failure.errno == errno.ENOSPC
+    bag.write("/rig/bench/state", 1_000_000 * tick, b"later")
+    assert bag.dropped == 2 and bag.counts["/rig/bench/state"] == tick - 1
+    bag.close()
+    bag.close()  # once is enough
+    assert not (path / "metadata.yaml").exists()
+    read = []
+    with open(path / bag.file_name, "rb") as f:
+        try:
+            for record in StreamReader(f).records:
+                if isinstance(record, Message):
+                    read.append(deserialize_message(record.data, JointState).position[0])
+        except EndOfFile:  # in the refused chunk
+            pass
+    assert read and read == [float(k) for k in range(len(read))], read[:3]
+    assert len(read) < tick - 1

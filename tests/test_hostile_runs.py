@@ -20,6 +20,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -63,25 +64,6 @@ def _scenario_file(tmp_path: Path, file_name: str = "s.yaml", **changes) -> Path
     path = tmp_path / file_name
     path.write_text(yaml.safe_dump(data))
     return path
-
-
-@pytest.fixture
-def mount(tmp_path):
-    """mount(options) -> an empty tmpfs mounted under tmp_path; skipped where mounting is not allowed."""
-    mounted = []
-
-    def make(options: str = "size=1m") -> Path:
-        point = tmp_path / f"mnt{len(mounted)}"
-        point.mkdir()
-        proc = subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(point)], capture_output=True)
-        if proc.returncode != 0:
-            pytest.skip(f"cannot mount a tmpfs here: {proc.stderr.decode(errors='replace').strip()}")
-        mounted.append(point)
-        return point
-
-    yield make
-    for point in reversed(mounted):
-        subprocess.run(["umount", "-l", str(point)], capture_output=True)
 
 
 # --------------------------------------------------------------------------- claiming the directory
@@ -296,6 +278,34 @@ def test_a_full_disk_while_analysing_a_run_keeps_the_run_and_says_so_in_one_line
     assert len(err.strip().splitlines()) == 1 and "No space left on device" in err, err
     assert not (tmp_path / "run").exists()
     assert len(read_bench_bag(tmp_path / "run.failed" / "bag").state) == 1000
+
+
+@pytest.mark.ros
+def test_a_disk_that_fills_while_recording_stops_the_run_says_why_and_keeps_the_bag_readable(tmp_path, ros_env,
+                                                                                             mount):
+    """Before: the recorder's write raised in a subscription callback, its close raised the same again,
+    and the run ended on a traceback of mcap's internals."""
+    from eh_bench.reports.analysis import analyze
+
+    full = mount("size=1m")  # a few seconds of the bag, and the logs
+    proc = _eh_bench("run", "guan2008-sine", "--duration", "30", "--out", str(full / "run"), env=ros_env,
+                     timeout=180)
+    text = proc.stdout + proc.stderr
+    assert proc.returncode == 2, text
+    assert "Traceback" not in text, text
+    assert "the recorder exited early with code 1" in proc.stderr, proc.stderr
+    assert "cannot write the bag" in proc.stderr and "No space left on device" in proc.stderr, proc.stderr
+    kept = full / "run.failed"
+    assert kept.is_dir() and not (full / "run").exists()
+    log = (kept / "logs" / "recorder.log").read_text()
+    assert "Traceback" not in log and log.count("cannot write the bag") == 1, log
+    assert "bag closed unfinished, after a refused write" in log, log
+    # no metadata.yaml to name messages the file does not hold; the MCAP reads to its last whole chunk
+    assert not (kept / "bag" / "metadata.yaml").exists()
+    metrics = analyze(kept / "bag", tmp_path / "analysis")
+    assert metrics["truncated"] is True and metrics["state_messages"] > 0, metrics
+    ticks = read_bench_bag(kept / "bag").state.ticks
+    assert np.array_equal(ticks, np.arange(ticks.size))
 
 
 @pytest.mark.ros

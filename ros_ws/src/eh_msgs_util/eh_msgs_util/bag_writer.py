@@ -140,6 +140,10 @@ class BagWriter:
         self._first_ns: int | None = None
         self._last_ns = 0
         self._closed = False
+        #: The first write the file system refused (a full disk): from then on nothing more is written.
+        self.failure: OSError | None = None
+        #: Messages not written because of :attr:`failure`.
+        self.dropped = 0
 
     def add_topic(self, topic: str, msgtype: str, qos_profile) -> None:
         if topic in self._channels:
@@ -166,7 +170,20 @@ class BagWriter:
         self.counts[topic] = 0
 
     def write(self, topic: str, timestamp_ns: int, data: bytes) -> None:
-        self._mcap.add_message(self._channels[topic], timestamp_ns, data, timestamp_ns)
+        """Add a message; once the file system has refused one (:attr:`failure`), count it dropped instead.
+
+        A chunk the file system refused is half written, and the MCAP stream after it
+        would be unreadable: the bag stays as it was, readable to its last complete chunk.
+        """
+        if self.failure is not None:
+            self.dropped += 1
+            return
+        try:
+            self._mcap.add_message(self._channels[topic], timestamp_ns, data, timestamp_ns)
+        except OSError as exc:
+            self.failure = exc
+            self.dropped += 1
+            return
         self.counts[topic] += 1
         if self._first_ns is None or timestamp_ns < self._first_ns:
             self._first_ns = timestamp_ns
@@ -206,9 +223,21 @@ class BagWriter:
         }
 
     def close(self) -> None:
+        """Finish the MCAP and write ``metadata.yaml``; after a :attr:`failure`, only let go of the file.
+
+        A bag whose writes failed keeps no ``metadata.yaml``: its counts would name
+        messages that are not in the file. Readers read the MCAP alone, to its last
+        complete chunk (a killed recorder's bag is the same).
+        """
         if self._closed:
             return
         self._closed = True
+        if self.failure is not None:
+            try:
+                self._file.close()
+            except OSError:  # the buffered rest of the refused chunk: refused again
+                pass
+            return
         self._mcap.add_metadata("rosbag2", {"ROS_DISTRO": ROS_DISTRO})
         self._mcap.finish()
         self._file.close()

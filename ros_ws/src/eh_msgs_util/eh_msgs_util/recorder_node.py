@@ -22,7 +22,9 @@ the process gets SIGINT/SIGTERM. A report of the run's end counts only once the
 states have stopped (``eh_msgs_util.run_end``): any node may publish on
 ``bench/run_status``, and while states come the run goes on. What it received
 against what the plant sent goes into the bag's ``custom_data`` under
-``eh_bench.recorder``.
+``eh_bench.recorder``. A write the file system refuses (a full disk) ends the
+recording at the next poll, with one log line and exit code 1; the bag keeps what
+it holds to its last complete chunk (``BagWriter.failure``).
 
 Every ``PROGRESS_EVERY_TICKS`` it publishes on ``bench/recorder_progress`` the
 last tick up to which it holds both state and command; a lockstep plant waits
@@ -82,6 +84,8 @@ def type_name(msg_class: type) -> str:
 
 #: The per-tick named vectors, and the latched descriptions of the run.
 SIGNAL_TOPICS = (topics.STATE, topics.COMMAND, topics.REFERENCE, topics.ESTIMATES, topics.TIMING, topics.TRUTH)
+#: The exit code of a recording the file system stopped (a write refused: a full disk).
+EXIT_BAG_WRITE_REFUSED = 1
 DESCRIPTION_TOPICS = (topics.PLANT_INFO, topics.CONTROLLER_INFO, topics.RUN_INFO, topics.RUN_STATUS)
 #: Every topic of a run: (topic, message class, its type name, the profile the publishers offer).
 RECORDED_TOPICS = tuple(
@@ -164,6 +168,7 @@ class RecorderNode(ParameterNode):
         self._states_counted = 0
         self._states_moved_at: float | None = None
         self._done = False
+        self._exit_code = 0
         self._start_plot(settings.plot_rate_hz)
         self._live = self._start_live(settings) if settings.live_port >= 0 else None
         self._recording_subscriptions = []
@@ -352,6 +357,9 @@ class RecorderNode(ParameterNode):
         self._run_end.take(status, time.monotonic())
 
     def _on_poll(self) -> None:
+        if self._bag.failure is not None:
+            self._stop_for_a_refused_write()
+            return
         now = time.monotonic()
         counted = self._trackers[topics.STATE].received
         if counted != self._states_counted:
@@ -372,6 +380,24 @@ class RecorderNode(ParameterNode):
         complete = last_tick is None or last_tick < 0 or self._complete_through(last_tick)
         if complete or now - run_end.status_at_s > self._grace_s:
             self._done = True
+
+    def _stop_for_a_refused_write(self) -> None:
+        """The file system refused a write (a full disk): say so once, and end the recording now.
+
+        Recording on could only drop messages; ending makes the runner stop the run,
+        which keeps the partial bag, instead of a run that goes on unrecorded.
+        """
+        if self._done:
+            return
+        self._done = True
+        self._exit_code = EXIT_BAG_WRITE_REFUSED
+        failure = self._bag.failure
+        assert failure is not None
+        self.get_logger().error(
+            f"cannot write the bag {self._bag.path / self._bag.file_name}: {failure.strerror or failure}; "
+            f"recording stopped at state tick {self._trackers[topics.STATE].last} "
+            "(the bag keeps what it holds up to its last complete chunk)"
+        )
 
     def _close_without_final_status(self) -> None:
         """Close after the grace time, saying so, when every tick is in but the final status is not.
@@ -414,7 +440,7 @@ class RecorderNode(ParameterNode):
         return self._done
 
     def exit_code(self) -> int:
-        return 0
+        return self._exit_code
 
     def close(self) -> None:
         summary = {
@@ -440,6 +466,12 @@ class RecorderNode(ParameterNode):
             else:
                 self.get_logger().info("live view closed")
         state = self._trackers[topics.STATE].summary()
+        if self._bag.failure is not None:
+            self.get_logger().error(
+                f"bag closed unfinished, after a refused write: {state['received']} states received, "
+                f"{self._bag.dropped} messages not written"
+            )
+            return
         self.get_logger().info(
             f"bag closed: {state['received']} states (missing {state['missing']}), "
             f"{self._trackers[topics.COMMAND].received} commands"
