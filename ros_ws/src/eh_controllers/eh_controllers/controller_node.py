@@ -191,7 +191,8 @@ class ControllerNode(ParameterNode):
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
         self._poll = self.create_timer(POLL_PERIOD_S, self._on_poll, clock=steady)
         self._stats = LoopStats()
-        self._state_type_watch = TopicTypeWatch(self, topics.STATE, "sensor_msgs/msg/JointState")
+        self._state_type_watch = TopicTypeWatch(self, topics.STATE, "sensor_msgs/msg/JointState",
+                                                sole_publisher="the plant")
         self._last_state_ns: int | None = None
         self._last_tick = -1
         self._diagnostics_pub = self.create_publisher(

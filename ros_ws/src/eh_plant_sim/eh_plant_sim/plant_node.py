@@ -314,7 +314,8 @@ class PlantNode(ParameterNode):
         self._command_sub = self.create_subscription(
             JointState, topics.COMMAND, self._on_command, qos.SIGNAL_QOS, raw=True
         )
-        self._command_type_watch = TopicTypeWatch(self, topics.COMMAND, "sensor_msgs/msg/JointState")
+        self._command_type_watch = TopicTypeWatch(self, topics.COMMAND, "sensor_msgs/msg/JointState",
+                                                  sole_publisher="the controller")
         self._recorder_tick = -1
         self._held_for_recorder = False
         self._held_record: TickRecord | None = None
