@@ -341,6 +341,8 @@ def _evaluate_node(node: Node, context: _Context) -> EvaluatedNode:
         package=text("package"), executable=text("executable"), name=text("name"),
         namespace=text("namespace"), parameters=parameters,
         arguments=[_perform(context, _normalize(a, "arguments")) for a in kwargs.get("arguments") or []],
+        remappings=[(_perform(context, _normalize(a, "remappings")), _perform(context, _normalize(b, "remappings")))
+                    for a, b in kwargs.get("remappings") or []],
         output=kwargs.get("output"),
     )
 
@@ -523,3 +525,18 @@ def test_live_launch(launch_api, share_prefix: Path):
     assert node.effective_parameters() == {"host": "127.0.0.1", "port": 9000, "display_rate_hz": 50.0}
     with pytest.raises(ValueError, match="int"):
         launch(path, port="eighty")
+
+
+def test_every_launched_node_follows_its_own_benchs_clock(launch_api, share_prefix: Path, tmp_path: Path):
+    """/clock remapped to the relative clock: /clock in no namespace, /rig1/clock in rig1 (rcl expands
+    a relative replacement in the node's namespace), so two namespaced benches keep two clocks."""
+    nodes = [
+        *launch(share_prefix / "share/eh_plant_sim/launch/bench.launch.py", namespace="rig1"),
+        *launch(share_prefix / "share/eh_controllers/launch/controller.launch.py"),
+        *launch(share_prefix / "share/eh_msgs_util/launch/recorder.launch.py", output_dir=str(tmp_path / "bag"),
+                namespace="rig1"),
+        *launch(share_prefix / "share/eh_msgs_util/launch/live.launch.py", namespace="rig1"),
+    ]
+    assert [node.name for node in nodes] == ["plant", "controller", "controller", "recorder", "live"]
+    for node in nodes:
+        assert node.remappings == [("/clock", "clock")], node.name

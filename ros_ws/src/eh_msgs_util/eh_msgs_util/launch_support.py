@@ -17,7 +17,7 @@
 Imported by the launch files of eh_msgs_util, eh_plant_sim and eh_controllers, in the
 ``ros2 launch`` process; no node imports it. Every bench launch file takes the launch
 arguments ``namespace`` (the nodes' namespace: their relative ``bench/*`` topics follow
-it) and ``log_level``.
+it, and so does the clock: ``CLOCK_REMAPPING``) and ``log_level``.
 """
 
 from launch.actions import DeclareLaunchArgument, IncludeLaunchDescription
@@ -31,6 +31,13 @@ __all__ = ["bench_node", "include", "parameter_arguments", "preset_file", "prese
            "log_level_argument"]
 
 
+#: Each bench its own clock: ``/clock`` in no namespace, ``/<namespace>/clock`` in one. ``/clock``
+#: is absolute, so two namespaced benches on one domain would otherwise both publish there and
+#: each controller's sim time (rclpy's time source reads ``/clock``, remapped with it) and each
+#: recorder's bag would hold both plants' times.
+CLOCK_REMAPPING = ("/clock", "clock")
+
+
 def bench_node(package, executable, name, parameters):
     """A bench node in the ``namespace`` argument's namespace, logging at ``log_level``, its output on screen."""
     return Node(
@@ -39,6 +46,7 @@ def bench_node(package, executable, name, parameters):
         name=name,
         namespace=LaunchConfiguration("namespace"),
         parameters=parameters,
+        remappings=[CLOCK_REMAPPING],
         arguments=["--ros-args", "--log-level", LaunchConfiguration("log_level")],
         output="screen",
         emulate_tty=True,

@@ -34,7 +34,7 @@ Launch arguments:
   plant_params        the plant's parameter file (default: that preset's file)
   controller_preset   controller preset, a name in share/eh_controllers/config/ (default asmc_guan2008)
   controller_params   the controller's parameter file (default: that preset's file)
-  namespace           namespace of both nodes and their relative bench/* topics (default none)
+  namespace           namespace of both nodes, their relative bench/* topics and their clock (default none)
   duration_s          run length in simulated seconds; 0 runs until stopped (default 0.0)
   wait_for_state_subscribers
                       the plant starts once this many subscribers are on bench/state:
