@@ -389,34 +389,33 @@ def test_a_lockstep_plant_times_its_first_command_from_the_first_state_not_from_
 
 
 def test_a_second_bench_on_the_domain_is_named_by_the_plant_and_the_controller(tmp_path, ros_domain_id):
-    """Two benches started on one domain without a namespace: their states and commands mix. Each plant
-    names the two controllers' command publishers, each controller the two plants' state publishers, once;
-    a bench in its own namespace is not counted. (The plants wait for subscribers they never get: nothing
-    runs.)"""
+    """Two benches started on one domain without a namespace: their states, commands and clocks mix.
+    Each plant names the two controllers' command publishers and the two clocks, each controller the two
+    plants' state publishers, once; a bench in its own namespace (its clock remapped into it, as the
+    launch files do) is not counted. (The plants wait for subscribers they never get: nothing runs.)"""
     waiting = ["-p", "wait_for_state_subscribers:=3"]
     controller = ["-p", "controller:=asmc", "-p", "reference.type:=sine", "-p", "reference.amplitude_m:=0.1",
                   "-p", "reference.frequency_hz:=0.5"]
     specs = [
         ("plant_a", "eh_plant_sim.plant_node", waiting),
         ("plant_b", "eh_plant_sim.plant_node", waiting),
-        ("plant_rig1", "eh_plant_sim.plant_node", [*waiting, "-r", "__ns:=/rig1"]),
+        ("plant_rig1", "eh_plant_sim.plant_node", [*waiting, "-r", "__ns:=/rig1", "-r", "/clock:=clock"]),
         ("controller_a", "eh_controllers.controller_node", controller),
         ("controller_b", "eh_controllers.controller_node", controller),
     ]
-    said = {
-        "plant_a": "/bench/command has 2 publishers (/controller, /controller); only the controller publishes there",
-        "plant_b": "/bench/command has 2 publishers (/controller, /controller); only the controller publishes there",
-        "controller_a": "/bench/state has 2 publishers (/plant, /plant); only the plant publishes there",
-        "controller_b": "/bench/state has 2 publishers (/plant, /plant); only the plant publishes there",
-    }
+    commands = "/bench/command has 2 publishers (/controller, /controller); only the controller publishes there"
+    clock = "/clock has 2 publishers (/plant, /plant); only the plant publishes there"
+    states = "/bench/state has 2 publishers (/plant, /plant); only the plant publishes there"
+    said = {"plant_a": [commands, clock], "plant_b": [commands, clock],
+            "controller_a": [states], "controller_b": [states]}
     with node_processes(specs, tmp_path, ros_domain_id) as procs:
         deadline = time.monotonic() + 60
-        while not all(text in procs[name].output() for name, text in said.items()):
+        while not all(text in procs[name].output() for name, texts in said.items() for text in texts):
             assert time.monotonic() < deadline, {name: procs[name].output() for name in said}
             time.sleep(0.2)
-        time.sleep(2.5)  # more checks, at 1 Hz: said once
+        time.sleep(2.5)  # more checks: said once
         logs = {name: procs[name].output() for name, _module, _args in specs}
-    for name in said:
-        assert logs[name].count("publishers (") == 1, logs[name]
+    for name, texts in said.items():
+        assert logs[name].count("publishers (") == len(texts), logs[name]
         assert "give each bench its own ROS_DOMAIN_ID or namespace" in logs[name]
     assert "publishers (" not in logs["plant_rig1"], logs["plant_rig1"]

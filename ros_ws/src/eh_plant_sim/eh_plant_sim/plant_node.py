@@ -316,6 +316,11 @@ class PlantNode(ParameterNode):
         )
         self._command_type_watch = TopicTypeWatch(self, topics.COMMAND, "sensor_msgs/msg/JointState",
                                                   sole_publisher="the controller")
+        # Another clock on this one's topic (a simulator, or a bench whose clock is not remapped
+        # into its namespace) would mix into the controller's sim time and the bag. Seldom
+        # checked: the graph query runs on the loop's thread.
+        self._clock_watch = TopicTypeWatch(self, topics.CLOCK, "rosgraph_msgs/msg/Clock", period_s=5.0,
+                                           sole_publisher="the plant")
         self._recorder_tick = -1
         self._held_for_recorder = False
         self._held_record: TickRecord | None = None
@@ -386,6 +391,7 @@ class PlantNode(ParameterNode):
     def _on_poll(self) -> None:
         now = time.monotonic()
         self._command_type_watch.check(now)
+        self._clock_watch.check(now)
         if self._done or self._finishing:
             return
         if not self._running:
