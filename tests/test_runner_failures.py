@@ -14,7 +14,7 @@ from eh_bench.bag.bagio import read_bench_bag
 from eh_bench.reports.analysis import analyze
 
 from cli_runs import start_cli
-from probes import wait_for_file_text
+from probes import pids_of, wait_for_file_text
 
 pytestmark = pytest.mark.ros
 
@@ -71,11 +71,7 @@ def test_sigkill_of_the_recorder_leaves_a_bag_the_analysis_reports_as_truncated(
     work = tmp_path / ".run.partial"
     assert wait_for_file_text(work / "logs" / "plant.log", "starting at tick 0", 60)
     time.sleep(4.0)  # past the first 1 MiB chunk
-    recorder_pids = [
-        int(line.split(None, 1)[0])
-        for line in subprocess.run(["ps", "-eww", "-o", "pid,args"], capture_output=True, text=True).stdout.splitlines()
-        if "eh_msgs_util.recorder_node" in line and str(work) in line
-    ]
+    recorder_pids = pids_of("eh_msgs_util.recorder_node", work)
     assert recorder_pids
     os.kill(recorder_pids[0], signal.SIGKILL)
     stdout, stderr = proc.communicate(timeout=60)

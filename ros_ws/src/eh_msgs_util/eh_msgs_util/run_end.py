@@ -97,14 +97,17 @@ class RunEnd:
         machine's) cannot make it true after all; an unseen one is said once and kept,
         until this run's states contradict it too.
         """
-        if self.status is None:
-            return None
         status = self.status
-        said = f"bench/run_status says the run is {status.get('state')!r} after tick {status.get('last_tick')}"
+        if status is None:
+            return None
         if self.contradicted(last_state_s):
             self.status = None
-            return f"{said}, but states keep coming"
+            return f"{_says(status)}, but states keep coming"
         if self.unseen(last_state_s) and not self._unseen_said:
             self._unseen_said = True
-            return f"{said}, but no state has arrived"
-        return None
+            return f"{_says(status)}, but no state has arrived"
+        return None  # the controller asks at every state: no text built for nothing
+
+
+def _says(status: dict) -> str:
+    return f"bench/run_status says the run is {status.get('state')!r} after tick {status.get('last_tick')}"

@@ -32,6 +32,11 @@ from __future__ import annotations
 UNKNOWN_NODE_NAME = "_NODE_NAME_UNKNOWN_"
 
 
+def _full_name(info) -> str:
+    """The publishing node's full name (``/rig1/plant``) from a graph endpoint."""
+    return f"{info.node_namespace.rstrip('/')}/{info.node_name}"
+
+
 class TopicTypeWatch:
     """Checks ``topic``'s publishers every ``period_s``; ``sole_publisher`` names the one node that publishes there."""
 
@@ -56,12 +61,11 @@ class TopicTypeWatch:
         for info in publishers:
             if info.topic_type == self._expected or info.node_name == UNKNOWN_NODE_NAME:
                 continue  # fine, or its node not discovered yet: named at a later check
-            publisher = f"{info.node_namespace.rstrip('/')}/{info.node_name}"
             key = (bytes(info.endpoint_gid), info.topic_type)
             if key not in self._reported:
                 self._reported.add(key)
                 self._node.get_logger().error(
-                    f"rejected publisher {publisher} on {self._topic}: it offers {info.topic_type}, "
+                    f"rejected publisher {_full_name(info)} on {self._topic}: it offers {info.topic_type}, "
                     f"the bench contract is {self._expected}"
                 )
 
@@ -72,7 +76,7 @@ class TopicTypeWatch:
         if gids in self._reported_sets:
             return
         self._reported_sets.add(gids)
-        names = ", ".join(sorted(f"{info.node_namespace.rstrip('/')}/{info.node_name}" for info in publishers))
+        names = ", ".join(sorted(_full_name(info) for info in publishers))
         self._node.get_logger().warning(
             f"{self._topic} has {len(publishers)} publishers ({names}); only {self._sole_publisher} "
             "publishes there: a second bench on this domain, or a stray publisher? Its messages mix "
